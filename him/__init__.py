@@ -1,0 +1,37 @@
+"""him: human in-hand motion recognition from sEMG and Kinect, after Symmetry 2022, 14, 2093.
+
+The recognition library. It depends on numpy, scipy, scikit-learn, OpenCV and h5py only, never on
+the simulator, so it serves real recordings on machines without MuJoCo.
+"""
+
+from him._version import __version__
+from him.errors import (
+    DataFormatError,
+    HimError,
+    InvalidInputError,
+    ModelCompatibilityError,
+    NotFittedYetError,
+    SimulationError,
+)
+from him.joints import CANONICAL_JOINTS, JOINT_RANGES, PALM_SITE, TIP_SITES
+from him.motions import FINGERS, MOTION_NAMES, MOTIONS, REST_LABEL, Motion, get_motion
+
+__all__ = [
+    "CANONICAL_JOINTS",
+    "FINGERS",
+    "JOINT_RANGES",
+    "MOTIONS",
+    "MOTION_NAMES",
+    "PALM_SITE",
+    "REST_LABEL",
+    "TIP_SITES",
+    "DataFormatError",
+    "HimError",
+    "InvalidInputError",
+    "ModelCompatibilityError",
+    "Motion",
+    "NotFittedYetError",
+    "SimulationError",
+    "__version__",
+    "get_motion",
+]

@@ -50,7 +50,5 @@ def check_finite(x: npt.ArrayLike, name: str, columns: Iterable[str] | None = No
                 raise InvalidInputError(
                     f"{name} contains {value} at sample {sample}, {where}; all values must be finite"
                 )
-            raise InvalidInputError(
-                f"{name} contains {value} at sample {sample}; all values must be finite"
-            )
+            raise InvalidInputError(f"{name} contains {value} at sample {sample}; all values must be finite")
     return a

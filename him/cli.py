@@ -24,14 +24,19 @@ log = logging.getLogger(__name__)
 
 def _cmd_motions(args: argparse.Namespace) -> int:
     for m in MOTIONS:
-        print(f"{m.id}  {m.display_name:<10} {m.name:<15} {'+'.join(f[0].upper() for f in m.fingers):<10} "
-              f"{m.object:<7} {m.definition}")
+        print(
+            f"{m.id}  {m.display_name:<10} {m.name:<15} {'+'.join(f[0].upper() for f in m.fingers):<10} "
+            f"{m.object:<7} {m.definition}"
+        )
     return 0
 
 
 def _register_motions(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("motions", help="list the ten in-hand motions", description="List the ten in-hand motions: id, "
-                       "name, fingers (T I M R L) and object.")
+    p = sub.add_parser(
+        "motions",
+        help="list the ten in-hand motions",
+        description="List the ten in-hand motions: id, name, fingers (T I M R L) and object.",
+    )
     p.set_defaults(func=_cmd_motions)
 
 

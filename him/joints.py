@@ -25,8 +25,8 @@ from him.motions import FINGERS
 __all__ = [
     "CANONICAL_JOINTS",
     "JOINT_RANGES",
-    "TIP_SITES",
     "PALM_SITE",
+    "TIP_SITES",
     "validate_joint_trajectory",
 ]
 
@@ -79,9 +79,7 @@ def validate_joint_trajectory(
     a = np.asarray(q, dtype=np.float64)
     names = tuple(joint_names)
     if a.ndim != 2:
-        raise InvalidInputError(
-            f"a joint trajectory must be 2-D (n_samples, n_joints), got shape {a.shape}"
-        )
+        raise InvalidInputError(f"a joint trajectory must be 2-D (n_samples, n_joints), got shape {a.shape}")
     if a.shape[1] != len(names):
         raise InvalidInputError(
             f"joint trajectory has {a.shape[1]} columns but {len(names)} joint names were given"

@@ -79,9 +79,7 @@ MOTIONS: tuple[Motion, ...] = (
         (_T, _I),
         "nut",
     ),
-    Motion(
-        4, "rock", "thumb and fingers rock a lid back and forth about the lid axis", (_T, _I, _M), "lid"
-    ),
+    Motion(4, "rock", "thumb and fingers rock a lid back and forth about the lid axis", (_T, _I, _M), "lid"),
     Motion(
         5,
         "radial_roll",
@@ -125,8 +123,9 @@ def get_motion(key: int | str | Motion) -> Motion:
     if isinstance(key, Motion):
         return key
     if isinstance(key, bool):  # bool is an int; True is not a motion
-        raise InvalidInputError(f"unknown motion {key!r}; expected an id 0–9 or one of: "
-                                f"{format_choices(MOTION_NAMES)}")
+        raise InvalidInputError(
+            f"unknown motion {key!r}; expected an id 0–9 or one of: {format_choices(MOTION_NAMES)}"
+        )
     if isinstance(key, int) or (hasattr(key, "__index__") and not isinstance(key, str)):
         i = int(key)
         if 0 <= i < len(MOTIONS):

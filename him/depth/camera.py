@@ -110,9 +110,9 @@ def crop_around(
     if not (math.isfinite(u) and math.isfinite(v)):
         raise InvalidInputError(f"crop centre must be finite, got {center_uv!r}")
     size = int(size)
-    r0 = int(math.floor(v + 0.5)) - size // 2
-    c0 = int(math.floor(u + 0.5)) - size // 2
-    out = np.full((size, size) + img.shape[2:], fill, dtype=img.dtype)
+    r0 = math.floor(v + 0.5) - size // 2
+    c0 = math.floor(u + 0.5) - size // 2
+    out = np.full((size, size, *img.shape[2:]), fill, dtype=img.dtype)
     h, w = img.shape[:2]
     rs, re = max(r0, 0), min(r0 + size, h)
     cs, ce = max(c0, 0), min(c0 + size, w)

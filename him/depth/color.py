@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from him.errors import InvalidInputError
 
-__all__ = ["SKIN_CR_RANGE", "rgb_to_ycbcr", "rgb_to_cr"]
+__all__ = ["SKIN_CR_RANGE", "rgb_to_cr", "rgb_to_ycbcr"]
 
 SKIN_CR_RANGE: tuple[float, float] = (125.0, 188.0)
 """The paper's skin interval for the Cr component of Eq. 16."""

@@ -1,0 +1,91 @@
+"""Recordings and data sets: the in-memory model, the HDF5 file format, manifests, real-data loaders.
+
+* :class:`Recording` — one subject session (sEMG, labels, trials, RGB-D crops, joints).
+* :func:`write_recording` / :func:`read_recording` / :func:`read_frames` — one HDF5 file per session.
+* :class:`Dataset`, :func:`write_manifest`, :func:`prepare_output_dir` — a directory of sessions.
+* :func:`load_myo_recording`, :func:`load_asl_depth` — the real recordings in ``../shared/data/real``.
+"""
+
+from him.data.dataset import (
+    DATASET_FORMAT_NAME,
+    DATASET_FORMAT_VERSION,
+    MANIFEST_NAME,
+    Dataset,
+    Manifest,
+    ManifestEntry,
+    is_dataset,
+    manifest_entry,
+    open_dataset,
+    prepare_output_dir,
+    read_manifest,
+    recording_filename,
+    write_manifest,
+)
+from him.data.hdf5 import (
+    COMPRESSIONS,
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    FrameBatch,
+    atomic_file,
+    is_recording_file,
+    read_frames,
+    read_recording,
+    write_recording,
+)
+from him.data.real import (
+    ASL_LETTERS,
+    ASL_ROOT,
+    MYO_CLASS_NAMES,
+    MYO_FS_NOMINAL,
+    MYO_ROOT,
+    REAL_DATA_ENV,
+    AslDepthFrame,
+    MyoFile,
+    list_myo_recordings,
+    load_asl_depth,
+    load_myo_recording,
+    real_data_root,
+)
+from him.data.recording import RESERVED_ATTRS, TRIAL_DTYPE, Recording, Trial, make_trials
+
+__all__ = [
+    "ASL_LETTERS",
+    "ASL_ROOT",
+    "COMPRESSIONS",
+    "DATASET_FORMAT_NAME",
+    "DATASET_FORMAT_VERSION",
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "MANIFEST_NAME",
+    "MYO_CLASS_NAMES",
+    "MYO_FS_NOMINAL",
+    "MYO_ROOT",
+    "REAL_DATA_ENV",
+    "RESERVED_ATTRS",
+    "TRIAL_DTYPE",
+    "AslDepthFrame",
+    "Dataset",
+    "FrameBatch",
+    "Manifest",
+    "ManifestEntry",
+    "MyoFile",
+    "Recording",
+    "Trial",
+    "atomic_file",
+    "is_dataset",
+    "is_recording_file",
+    "list_myo_recordings",
+    "load_asl_depth",
+    "load_myo_recording",
+    "make_trials",
+    "manifest_entry",
+    "open_dataset",
+    "prepare_output_dir",
+    "read_frames",
+    "read_manifest",
+    "read_recording",
+    "real_data_root",
+    "recording_filename",
+    "write_manifest",
+    "write_recording",
+]

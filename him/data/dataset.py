@@ -1,0 +1,372 @@
+"""A data set: a directory of recording files (one per subject session) and a JSON manifest.
+
+::
+
+    my_dataset/
+        manifest.json       format "him-dataset" 1.0, protocol, seed, generator version, file list
+        subject_00.h5       one recording file per subject session (:mod:`him.data.hdf5`)
+        subject_01.h5
+        ...
+
+The manifest lists, per file, its subject id, size in bytes, SHA-256 and a few figures
+(samples, channels, trials, frames, rate), so a reader can check a copy without opening every file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import hashlib
+import json
+import logging
+import os
+import re
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from him.data.hdf5 import atomic_file, is_recording_file, read_recording
+from him.data.recording import Recording
+from him.errors import DataFormatError, InvalidInputError
+
+__all__ = [
+    "DATASET_FORMAT_NAME",
+    "DATASET_FORMAT_VERSION",
+    "MANIFEST_NAME",
+    "Dataset",
+    "Manifest",
+    "ManifestEntry",
+    "is_dataset",
+    "manifest_entry",
+    "open_dataset",
+    "prepare_output_dir",
+    "read_manifest",
+    "recording_filename",
+    "write_manifest",
+]
+
+log = logging.getLogger(__name__)
+
+DATASET_FORMAT_NAME = "him-dataset"
+DATASET_FORMAT_VERSION = "1.0"
+MANIFEST_NAME = "manifest.json"
+_TMP_RE = re.compile(r"^\..+\.[0-9a-f]{8}\.tmp$")  # temporaries of him.data.hdf5.atomic_file
+
+
+def recording_filename(subject_id: int) -> str:
+    """File name of a subject's recording in a data set: ``subject_03.h5``."""
+    return f"subject_{int(subject_id):02d}.h5"
+
+
+@dataclass(frozen=True)
+class ManifestEntry:
+    """One recording file of a data set (``file`` is relative to the data set directory)."""
+
+    file: str
+    subject_id: int
+    size_bytes: int
+    sha256: str
+    n_samples: int
+    n_channels: int
+    n_trials: int
+    n_frames: int
+    fs: float
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """The content of ``manifest.json``.
+
+    Attributes:
+        files: the recording files, in subject order as written.
+        preset: name of the generation preset or protocol ("paper", "quick", "myo", ...).
+        seed: root random seed of the generator, or None (real data).
+        generator_version: version of the software that wrote the data set.
+        created: creation time, ISO 8601 in UTC.
+        protocol: free-form JSON-able protocol parameters.
+        format_version: manifest format version ("major.minor").
+    """
+
+    files: tuple[ManifestEntry, ...]
+    preset: str
+    seed: int | None
+    generator_version: str
+    created: str
+    protocol: dict[str, Any] = field(default_factory=dict)
+    format_version: str = DATASET_FORMAT_VERSION
+
+
+def manifest_entry(path: str | os.PathLike[str], rec: Recording) -> ManifestEntry:
+    """Describe the written file ``path`` holding ``rec``: size and SHA-256 are taken from the file."""
+    p = Path(path)
+    return ManifestEntry(
+        file=p.name,
+        subject_id=rec.subject_id,
+        size_bytes=p.stat().st_size,
+        sha256=_sha256(p),
+        n_samples=rec.n_samples,
+        n_channels=rec.n_channels,
+        n_trials=rec.n_trials,
+        n_frames=rec.n_frames,
+        fs=float(rec.fs),
+    )
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def write_manifest(
+    directory: str | os.PathLike[str],
+    entries: Iterable[ManifestEntry],
+    *,
+    preset: str,
+    seed: int | None,
+    generator_version: str,
+    protocol: Mapping[str, Any] | None = None,
+    created: str | None = None,
+) -> Path:
+    """Write ``directory/manifest.json`` atomically and return its path.
+
+    Raises:
+        InvalidInputError: a listed file is absent from ``directory``, file names repeat, or
+            ``protocol`` is not JSON-able.
+    """
+    d = Path(directory)
+    files = tuple(entries)
+    names = [e.file for e in files]
+    if len(set(names)) != len(names):
+        raise InvalidInputError(f"manifest lists a file more than once: {names}")
+    absent = [n for n in names if not (d / n).is_file()]
+    if absent:
+        raise InvalidInputError(f"manifest lists files that are not in {d}: {absent}")
+    doc = {
+        "format": DATASET_FORMAT_NAME,
+        "format_version": DATASET_FORMAT_VERSION,
+        "preset": str(preset),
+        "seed": None if seed is None else int(seed),
+        "generator_version": str(generator_version),
+        "created": created or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "protocol": dict(protocol or {}),
+        "files": [dataclasses.asdict(e) for e in files],
+    }
+    try:
+        text = json.dumps(doc, indent=2, allow_nan=False)
+    except (TypeError, ValueError) as e:
+        raise InvalidInputError(f"manifest protocol must be JSON-able: {e}") from None
+    target = d / MANIFEST_NAME
+    with atomic_file(target) as tmp:
+        tmp.write_text(text + "\n", encoding="utf-8")
+    return target
+
+
+def read_manifest(directory: str | os.PathLike[str]) -> Manifest:
+    """Read and validate ``directory/manifest.json``.
+
+    Raises:
+        DataFormatError: no manifest, not JSON, not ours, a newer major version, or a missing or
+            mistyped field; the message names the file.
+    """
+    p = Path(directory) / MANIFEST_NAME
+    try:
+        doc = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise DataFormatError(f"{p}: no manifest; {Path(directory)} is not a data set") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise DataFormatError(f"{p}: cannot read the manifest ({e})") from None
+    if not isinstance(doc, dict) or doc.get("format") != DATASET_FORMAT_NAME:
+        got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
+        raise DataFormatError(f"{p}: format is {got!r}, expected {DATASET_FORMAT_NAME!r}")
+    version = str(doc.get("format_version", ""))
+    major = version.split(".")[0]
+    if not major.isdigit() or int(major) != int(DATASET_FORMAT_VERSION.split(".")[0]):
+        raise DataFormatError(
+            f"{p}: format_version {version!r} is not supported; this reader reads {DATASET_FORMAT_VERSION}"
+        )
+    types = {"preset": str, "generator_version": str, "created": str, "protocol": dict, "files": list}
+    for key, typ in types.items():
+        if not isinstance(doc.get(key), typ):
+            raise DataFormatError(f"{p}: field {key!r} must be a {typ.__name__}, got {doc.get(key)!r}")
+    seed = doc.get("seed")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        raise DataFormatError(f"{p}: field 'seed' must be an integer or null, got {seed!r}")
+    entries = []
+    for i, row in enumerate(doc["files"]):
+        try:
+            entries.append(_entry(row))
+        except (TypeError, ValueError) as e:
+            raise DataFormatError(f"{p}: files[{i}] is invalid: {e}") from None
+    return Manifest(
+        files=tuple(entries),
+        preset=doc["preset"],
+        seed=seed,
+        generator_version=doc["generator_version"],
+        created=doc["created"],
+        protocol=doc["protocol"],
+        format_version=version,
+    )
+
+
+def _entry(row: object) -> ManifestEntry:
+    if not isinstance(row, dict):
+        raise TypeError(f"expected an object, got {row!r}")
+    kinds = {f: int for f in ("subject_id", "size_bytes", "n_samples", "n_channels", "n_trials", "n_frames")}
+    kinds |= {"file": str, "sha256": str, "fs": float}
+    values = {}
+    for name, kind in kinds.items():
+        v = row.get(name)
+        ok = isinstance(v, int | float) if kind is float else isinstance(v, kind)
+        if not ok or isinstance(v, bool):
+            raise ValueError(f"field {name!r} must be a {kind.__name__}, got {v!r}")
+        values[name] = kind(v)
+    if Path(values["file"]).name != values["file"]:
+        raise ValueError(f"file {values['file']!r} must be a plain file name inside the data set")
+    return ManifestEntry(**values)
+
+
+def is_dataset(directory: str | os.PathLike[str]) -> bool:
+    """True if ``directory`` holds a ``manifest.json`` of format :data:`DATASET_FORMAT_NAME`."""
+    try:
+        read_manifest(directory)
+    except DataFormatError:
+        return False
+    return True
+
+
+@dataclass(frozen=True)
+class Dataset:
+    """An opened data set: its directory and manifest. Recordings are read on demand.
+
+    ``len(ds)`` files; ``ds[i]`` reads file ``i``; iterating reads one recording at a time.
+    """
+
+    root: Path
+    manifest: Manifest
+
+    @classmethod
+    def open(cls, directory: str | os.PathLike[str], *, verify: bool = False) -> Dataset:
+        """Open a data set: validate its manifest and check that every listed file exists with its size.
+
+        Args:
+            verify: also recompute every file's SHA-256 (reads all data once).
+
+        Raises:
+            DataFormatError: bad manifest, a missing file, or a size or checksum mismatch.
+        """
+        root = Path(directory)
+        manifest = read_manifest(root)
+        for e in manifest.files:
+            p = root / e.file
+            if not p.is_file():
+                raise DataFormatError(f"{root}: manifest lists {e.file}, which does not exist")
+            size = p.stat().st_size
+            if size != e.size_bytes:
+                raise DataFormatError(
+                    f"{p}: size is {size} bytes, the manifest says {e.size_bytes}; the file was changed "
+                    "or truncated"
+                )
+            if verify:
+                digest = _sha256(p)
+                if digest != e.sha256:
+                    raise DataFormatError(f"{p}: SHA-256 {digest} differs from the manifest's {e.sha256}")
+        return cls(root, manifest)
+
+    def __len__(self) -> int:
+        return len(self.manifest.files)
+
+    @property
+    def paths(self) -> tuple[Path, ...]:
+        """Paths of the recording files, in manifest order."""
+        return tuple(self.root / e.file for e in self.manifest.files)
+
+    @property
+    def subject_ids(self) -> tuple[int, ...]:
+        """Subject id of each file, in manifest order."""
+        return tuple(e.subject_id for e in self.manifest.files)
+
+    def read(self, i: int, *, load_frames: bool = True) -> Recording:
+        """Read recording ``i`` (0 ≤ i < len(self)) from disk."""
+        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(self):
+            raise InvalidInputError(f"recording index must be an integer in [0, {len(self)}), got {i!r}")
+        return read_recording(self.paths[i], load_frames=load_frames)
+
+    def __getitem__(self, i: int) -> Recording:
+        return self.read(i)
+
+    def recordings(self, *, load_frames: bool = True) -> Iterator[Recording]:
+        """Read the recordings one at a time, in manifest order."""
+        for i in range(len(self)):
+            yield self.read(i, load_frames=load_frames)
+
+    def __iter__(self) -> Iterator[Recording]:
+        return self.recordings()
+
+
+def open_dataset(directory: str | os.PathLike[str], *, verify: bool = False) -> Dataset:
+    """Same as :meth:`Dataset.open`."""
+    return Dataset.open(directory, verify=verify)
+
+
+def prepare_output_dir(directory: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
+    """Make ``directory`` ready to receive a new data set and return it.
+
+    * absent: created (with parents);
+    * empty directory: used as is;
+    * a data set (our manifest): refused unless ``overwrite``; with ``overwrite`` its manifest, the
+      files the manifest lists and any other recording files of ours are removed;
+    * a non-empty directory that is not a data set: refused unless ``overwrite``; with ``overwrite``
+      only our recording files in it are removed.
+
+    "Our recording files" are the top-level ``*.h5`` files whose root attribute ``format`` is
+    ``him-recording``, plus leftover temporaries of interrupted atomic writes (``.<name>.<8 hex>.tmp``).
+    Nothing else is ever removed and sub-directories are not entered. Even with ``overwrite``, a
+    foreign file that a writer would replace (a ``manifest.json`` that is not ours, or a
+    ``subject_*.h5`` that is not a recording) makes the call refuse.
+
+    Raises:
+        InvalidInputError: ``directory`` is a file, or the refusals above (the message names the
+            directory and says to pass ``--overwrite``).
+    """
+    d = Path(directory)
+    if d.exists() and not d.is_dir():
+        raise InvalidInputError(f"output {d} exists and is not a directory")
+    if not d.exists():
+        d.mkdir(parents=True)
+        return d
+    content = sorted(d.iterdir())
+    if not content:
+        return d
+    dataset = is_dataset(d)
+    if not overwrite:
+        what = "already holds a data set" if dataset else "is not empty and is not a data set"
+        raise InvalidInputError(
+            f"output directory {d} {what}; pass --overwrite (overwrite=True) to replace the recordings in it"
+        )
+    doomed = {d / e.file for e in read_manifest(d).files} if dataset else set()
+    if dataset:
+        doomed.add(d / MANIFEST_NAME)
+    elif (d / MANIFEST_NAME).exists():
+        raise InvalidInputError(
+            f"{d / MANIFEST_NAME} is not a him data set manifest; refusing to replace it even with "
+            "--overwrite: move it away or choose another output directory"
+        )
+    for p in content:
+        if p in doomed:
+            continue
+        if p.is_file() and (_TMP_RE.match(p.name) or (p.suffix == ".h5" and is_recording_file(p))):
+            doomed.add(p)
+        elif p.is_file() and re.fullmatch(r"subject_\d+\.h5", p.name):
+            raise InvalidInputError(
+                f"{p} is not a him recording; refusing to replace it even with --overwrite: move it away "
+                "or choose another output directory"
+            )
+    for p in sorted(doomed):
+        if p.is_file():
+            p.unlink()
+            log.info("removed %s", p)
+    return d

@@ -1,0 +1,479 @@
+"""The recording file: one HDF5 file per subject session, readable from MATLAB with ``h5read``.
+
+Layout (format ``him-recording``, version 1.0). Plain datasets, one compound dataset (``trials``),
+strings as variable-length UTF-8, units in attributes; indices are 0-based, ``stop`` exclusive:
+
+* ``emg`` int16 (n, C), attrs ``scale_uV`` (µV per count), ``fs`` (Hz), ``units`` = "count".
+* ``emg_label`` int16 (n,): motion id, -1 = rest. ``emg_trial`` int16 (n,): trial index, -1 = none.
+* ``trials`` compound (n_trials,): start, stop (int64, EMG samples), motion, repetition (int16).
+* ``frame_t`` float64 (m,), ``units`` = "s" on the EMG clock; ``frame_trial`` int16 (m,).
+* ``crop_origin`` int32 (m, 2): (row, col) of each crop's top-left pixel in the full image; with a
+  camera, attrs ``fx, fy, cx, cy, width, height`` (px) of the full image.
+* ``depth`` uint16 (m, H, W), optional: ``units`` = "mm", ``no_reading`` = 0, the camera attrs.
+* ``rgb`` uint8 (m, H, W, 3), optional: ``channel_order`` = "RGB".
+* ``joints`` float32 (k, J), optional: ``fs`` (Hz), ``units`` = "rad"; ``joint_names`` str (J,).
+
+Root attributes: ``format``, ``format_version`` ("major.minor"), ``subject_id``, then every entry of
+:attr:`Recording.attrs`: strings, ints and floats natively, anything else (lists, dicts, bools, None)
+as a JSON string whose key is listed in the root attribute ``json_attrs`` (a JSON list). MATLAB's
+``h5read`` returns arrays with the dimensions reversed (``emg`` as C × n) and indices stay 0-based.
+
+Compression: gzip level 1 with the shuffle filter by default. Both filters are built into HDF5, so
+MATLAB reads the files without plugins; lzf is about twice as fast to write but h5py-specific (MATLAB
+cannot read it). Measured on one realistic session (800 s × 16 ch × 4 kHz noisy int16 EMG plus 200
+crops of 200 × 200 depth + RGB, 155 MB raw): gzip-1 62 MB/s (file 0.53 of raw), lzf 145 MB/s (0.64),
+none 395 MB/s. With compression, EMG is chunked in blocks of about 256 kB and frames one per chunk,
+so reading one frame decompresses one frame; without it, datasets are contiguous.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import h5py
+import numpy as np
+import numpy.typing as npt
+
+from him._validation import format_choices
+from him.data.recording import RESERVED_ATTRS, TRIAL_DTYPE, Recording, make_trials
+from him.depth.camera import CameraIntrinsics
+from him.errors import DataFormatError, InvalidInputError
+
+__all__ = [
+    "COMPRESSIONS",
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "FrameBatch",
+    "atomic_file",
+    "is_recording_file",
+    "read_frames",
+    "read_recording",
+    "write_recording",
+]
+
+FORMAT_NAME = "him-recording"
+"""Value of the root attribute ``format`` of a recording file."""
+FORMAT_VERSION = "1.0"
+"""Version written; a reader accepts any 1.x file and refuses a newer major version."""
+COMPRESSIONS: tuple[str | None, ...] = ("gzip", "lzf", None)
+"""Accepted values of ``compression``."""
+
+_CHUNK_BYTES = 256 * 1024  # EMG/label chunk target: well inside HDF5's default 1 MB chunk cache
+_TMP_SUFFIX = ".tmp"
+
+
+@contextmanager
+def atomic_file(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; on success fsync it and rename it to ``path``.
+
+    The temporary name is ``.<name>.<8 hex>.tmp`` in the same directory (so the rename is atomic on
+    POSIX and Windows). The caller creates and closes the file inside the ``with`` block. On any
+    exception the temporary file is removed and ``path`` is left as it was (absent, or the old file).
+
+    Raises:
+        InvalidInputError: the directory of ``path`` does not exist.
+    """
+    final = Path(path)
+    directory = final.parent
+    if not directory.is_dir():
+        raise InvalidInputError(f"cannot write {final}: directory {directory} does not exist")
+    tmp = directory / f".{final.name}.{uuid.uuid4().hex[:8]}{_TMP_SUFFIX}"
+    try:
+        yield tmp
+        _fsync(tmp)
+        os.replace(tmp, final)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    _fsync_dir(directory)
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_dir(directory: Path) -> None:
+    """Make the rename durable where the OS allows fsync on a directory (not on Windows)."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def write_recording(
+    path: str | os.PathLike[str],
+    rec: Recording,
+    *,
+    compression: str | None = "gzip",
+    compression_opts: int | None = None,
+) -> Path:
+    """Write ``rec`` to ``path`` atomically (temporary file, fsync, rename) and return the path.
+
+    Args:
+        path: target file; its directory must exist. An existing file is replaced only once the new
+            one is complete.
+        rec: the recording (validated again before writing).
+        compression: "gzip" (default; shuffle + deflate, MATLAB-readable), "lzf" (faster, h5py only)
+            or None (contiguous, fastest, largest).
+        compression_opts: gzip level 0–9 (default 1); must be None for lzf and None.
+
+    Raises:
+        InvalidInputError: unknown compression or level, or an invalid recording.
+    """
+    filters = _filters(compression, compression_opts)
+    rec.validate()
+    final = Path(path)
+    with atomic_file(final) as tmp, h5py.File(tmp, "w-") as f:
+        _write_root(f, rec)
+        _write_emg(f, rec, filters)
+        _write_frames(f, rec, filters)
+        _write_joints(f, rec, filters)
+    return final
+
+
+def _filters(compression: str | None, compression_opts: int | None) -> dict[str, Any]:
+    if compression not in COMPRESSIONS:
+        raise InvalidInputError(
+            f"unknown compression {compression!r}; expected one of: {format_choices(COMPRESSIONS)}"
+        )
+    if compression is None or compression == "lzf":
+        if compression_opts is not None:
+            raise InvalidInputError(
+                f"compression_opts must be None for compression={compression!r}, got {compression_opts!r}"
+            )
+        return {} if compression is None else {"compression": "lzf", "shuffle": True}
+    level = 1 if compression_opts is None else compression_opts
+    if isinstance(level, bool) or not isinstance(level, int | np.integer) or not 0 <= level <= 9:
+        raise InvalidInputError(f"gzip compression_opts must be an integer level 0–9, got {level!r}")
+    return {"compression": "gzip", "compression_opts": int(level), "shuffle": True}
+
+
+def _create(
+    f: h5py.File, name: str, data: np.ndarray, filters: dict[str, Any], chunks: tuple[int, ...] | None
+) -> h5py.Dataset:
+    """Create a dataset; filters and chunks only for non-empty data (HDF5 cannot chunk zero extents)."""
+    if not filters or data.size == 0:
+        return f.create_dataset(name, data=data)
+    return f.create_dataset(name, data=data, chunks=chunks or True, **filters)
+
+
+def _rows_chunk(shape: tuple[int, ...], itemsize: int) -> tuple[int, ...]:
+    row_bytes = itemsize * int(np.prod(shape[1:], dtype=np.int64))
+    rows = max(1, min(shape[0], _CHUNK_BYTES // max(row_bytes, 1)))
+    return (rows, *shape[1:])
+
+
+def _write_root(f: h5py.File, rec: Recording) -> None:
+    f.attrs["format"] = FORMAT_NAME
+    f.attrs["format_version"] = FORMAT_VERSION
+    f.attrs["subject_id"] = np.int64(rec.subject_id)
+    json_keys = []
+    for key, value in rec.attrs.items():
+        if isinstance(value, str):
+            f.attrs[key] = value
+        elif isinstance(value, int) and not isinstance(value, bool) and -(2**63) <= value < 2**63:
+            f.attrs[key] = np.int64(value)
+        elif isinstance(value, float):
+            f.attrs[key] = np.float64(value)
+        else:
+            f.attrs[key] = json.dumps(value, allow_nan=False)
+            json_keys.append(key)
+    f.attrs["json_attrs"] = json.dumps(json_keys)
+
+
+def _write_emg(f: h5py.File, rec: Recording, filters: dict[str, Any]) -> None:
+    ds = _create(f, "emg", rec.emg, filters, _rows_chunk(rec.emg.shape, 2))
+    ds.attrs.update(
+        {"scale_uV": float(rec.scale_uV), "fs": float(rec.fs), "units": "count", "scaled_units": "uV"}
+    )
+    ds = _create(f, "emg_label", rec.emg_label, filters, _rows_chunk(rec.emg_label.shape, 2))
+    ds.attrs["description"] = "motion id per sample, -1 = rest"
+    ds = _create(f, "emg_trial", rec.emg_trial, filters, _rows_chunk(rec.emg_trial.shape, 2))
+    ds.attrs["description"] = "trial index per sample, -1 = outside trials"
+    t = rec.trials
+    ds = f.create_dataset("trials", data=make_trials(t["start"], t["stop"], t["motion"], t["repetition"]))
+    ds.attrs["units"] = "samples"
+    ds.attrs["description"] = "ground truth: [start, stop) in EMG samples, 0-based, stop exclusive"
+
+
+def _write_frames(f: h5py.File, rec: Recording, filters: dict[str, Any]) -> None:
+    ds = f.create_dataset("frame_t", data=rec.frame_t)
+    ds.attrs.update({"units": "s", "clock": "emg"})
+    f.create_dataset("frame_trial", data=rec.frame_trial).attrs["description"] = "trial index, -1 = none"
+    origin = f.create_dataset("crop_origin", data=rec.crop_origin)
+    origin.attrs.update({"units": "px", "order": "row, col"})
+    camera = _camera_attrs(rec)
+    origin.attrs.update(camera)
+    if rec.depth is not None:
+        ds = _create(f, "depth", rec.depth, filters, (1, *rec.depth.shape[1:]))
+        ds.attrs.update({"units": "mm", "no_reading": 0, **camera})
+    if rec.rgb is not None:
+        ds = _create(f, "rgb", rec.rgb, filters, (1, *rec.rgb.shape[1:]))
+        ds.attrs["channel_order"] = "RGB"
+
+
+def _camera_attrs(rec: Recording) -> dict[str, Any]:
+    k = rec.intrinsics
+    if k is None:
+        return {}
+    return {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy, "width": k.width, "height": k.height}
+
+
+def _write_joints(f: h5py.File, rec: Recording, filters: dict[str, Any]) -> None:
+    if rec.joints is None:
+        return
+    ds = _create(f, "joints", rec.joints, filters, _rows_chunk(rec.joints.shape, 4))
+    ds.attrs.update({"fs": float(rec.joints_fs), "units": "rad"})
+    names = np.array(rec.joint_names, dtype=h5py.string_dtype("utf-8"))
+    f.create_dataset("joint_names", data=names, dtype=h5py.string_dtype("utf-8"))
+
+
+def is_recording_file(path: str | os.PathLike[str]) -> bool:
+    """True if ``path`` is an HDF5 file whose root attribute ``format`` is :data:`FORMAT_NAME`."""
+    p = Path(path)
+    try:
+        if not p.is_file() or not h5py.is_hdf5(p):
+            return False
+        with h5py.File(p, "r") as f:
+            fmt = f.attrs.get("format")
+    except OSError:
+        return False
+    if isinstance(fmt, bytes):
+        fmt = fmt.decode("utf-8", "replace")
+    return fmt == FORMAT_NAME
+
+
+class FrameBatch(NamedTuple):
+    """Frames read by :func:`read_frames`, in the order of the requested indices (b of them)."""
+
+    depth: np.ndarray | None
+    """(b, H, W) uint16 mm, or None when the file has no depth."""
+    rgb: np.ndarray | None
+    """(b, H, W, 3) uint8, or None when the file has no colour."""
+    frame_t: np.ndarray
+    """(b,) float64 s."""
+    frame_trial: np.ndarray
+    """(b,) int16."""
+    crop_origin: np.ndarray
+    """(b, 2) int32 (row, col)."""
+
+
+def read_recording(path: str | os.PathLike[str], *, load_frames: bool = True) -> Recording:
+    """Read and validate a recording file.
+
+    Args:
+        path: an HDF5 file written by :func:`write_recording` (any 1.x version).
+        load_frames: if false, ``depth`` and ``rgb`` are not read (they come back as None, while
+            ``frame_t``, ``frame_trial`` and ``crop_origin`` are read); use :func:`read_frames` later.
+
+    Raises:
+        DataFormatError: the file is missing, not HDF5, truncated or corrupt, of another format or a
+            newer major version, lacks a dataset or attribute, or holds a wrong dtype, shape or an
+            inconsistent recording. The message names the file and what is wrong.
+    """
+    p = Path(path)
+    with _open(p) as f:
+        fields = _read_fields(f, p, load_frames)
+    try:
+        return Recording(**fields)
+    except InvalidInputError as e:
+        raise DataFormatError(f"{p}: inconsistent recording: {e}") from None
+
+
+def read_frames(path: str | os.PathLike[str], indices: npt.ArrayLike) -> FrameBatch:
+    """Read only the frames ``indices`` (ints in [0, m), any order, repeats allowed) of a file.
+
+    Raises:
+        InvalidInputError: an index outside [0, m) or not an integer.
+        DataFormatError: as :func:`read_recording`.
+    """
+    p = Path(path)
+    idx = np.asarray(indices)
+    if idx.size and idx.dtype.kind not in "iu":
+        raise InvalidInputError(f"frame indices must be integers, got dtype {idx.dtype}")
+    idx = idx.astype(np.int64).reshape(-1)
+    with _open(p) as f:
+        m = _dataset(f, p, "frame_t", np.float64, 1).shape[0]
+        if idx.size and (idx.min() < 0 or idx.max() >= m):
+            raise InvalidInputError(
+                f"frame indices must be in [0, {m}) for {p}, got range [{idx.min()}, {idx.max()}]"
+            )
+        uniq, inverse = np.unique(idx, return_inverse=True)
+        specs = {
+            "frame_t": (np.float64, 1),
+            "frame_trial": (np.int16, 1),
+            "crop_origin": (np.int32, 2),
+            "depth": (np.uint16, 3),
+            "rgb": (np.uint8, 4),
+        }
+        out: dict[str, np.ndarray | None] = {}
+        for name, (dtype, ndim) in specs.items():
+            if name in ("depth", "rgb") and name not in f:
+                out[name] = None
+                continue
+            ds = _dataset(f, p, name, dtype, ndim)
+            if ds.shape[0] != m:
+                raise DataFormatError(f"{p}: dataset '{name}' has {ds.shape[0]} frames, frame_t has {m}")
+            part = ds[uniq] if uniq.size else np.zeros((0, *ds.shape[1:]), dtype)
+            out[name] = part[inverse.reshape(-1)]
+    return FrameBatch(**out)
+
+
+@contextmanager
+def _open(p: Path) -> Iterator[h5py.File]:
+    """Open ``p`` read-only; turn every low-level failure into a DataFormatError naming the file."""
+    if not p.exists():
+        raise DataFormatError(f"{p}: no such recording file")
+    if not p.is_file():
+        raise DataFormatError(f"{p}: is not a file (a recording is one HDF5 file)")
+    try:
+        if not h5py.is_hdf5(p):
+            raise DataFormatError(f"{p}: is not an HDF5 file (no HDF5 signature); expected a recording")
+        with h5py.File(p, "r") as f:
+            _check_root(f, p)
+            yield f
+    except (DataFormatError, InvalidInputError):
+        raise
+    except (OSError, KeyError, RuntimeError, TypeError, ValueError) as e:
+        raise DataFormatError(f"{p}: cannot read the file, it is truncated or corrupt ({e})") from e
+
+
+def _check_root(f: h5py.File, p: Path) -> None:
+    fmt = _str_attr(f.attrs, "format", p, "root")
+    if fmt != FORMAT_NAME:
+        raise DataFormatError(f"{p}: root attribute format is {fmt!r}, expected {FORMAT_NAME!r}")
+    version = _str_attr(f.attrs, "format_version", p, "root")
+    try:
+        major = int(version.split(".")[0])
+    except ValueError:
+        raise DataFormatError(f"{p}: format_version {version!r} is not 'major.minor'") from None
+    ours = int(FORMAT_VERSION.split(".")[0])
+    if major > ours:
+        raise DataFormatError(
+            f"{p}: format version {version} is newer than this reader ({ours}.x); upgrade him to read it"
+        )
+    if major < 1:
+        raise DataFormatError(f"{p}: format version {version} is not supported; expected {ours}.x")
+
+
+def _str_attr(attrs: h5py.AttributeManager, name: str, p: Path, where: str) -> str:
+    if name not in attrs:
+        raise DataFormatError(f"{p}: {where} attribute '{name}' is missing")
+    v = attrs[name]
+    if isinstance(v, bytes):
+        v = v.decode("utf-8", "replace")
+    if not isinstance(v, str):
+        raise DataFormatError(f"{p}: {where} attribute '{name}' must be a string, got {v!r}")
+    return v
+
+
+def _num_attr(ds: h5py.Dataset | h5py.File, name: str, p: Path, kinds: str = "iuf") -> Any:
+    where = "root" if isinstance(ds, h5py.File) else f"dataset '{ds.name.lstrip('/')}'"
+    if name not in ds.attrs:
+        raise DataFormatError(f"{p}: {where} lacks attribute '{name}'")
+    v = np.asarray(ds.attrs[name])
+    if v.shape != () or v.dtype.kind not in kinds:
+        what = "an integer" if kinds == "iu" else "a number"
+        raise DataFormatError(f"{p}: {where} attribute '{name}' must be {what}, got {v!r}")
+    return v.item()
+
+
+def _dataset(f: h5py.File, p: Path, name: str, dtype: npt.DTypeLike, ndim: int) -> h5py.Dataset:
+    if name not in f:
+        raise DataFormatError(f"{p}: dataset '{name}' is missing")
+    ds = f[name]
+    if not isinstance(ds, h5py.Dataset):
+        raise DataFormatError(f"{p}: '{name}' is a {type(ds).__name__}, expected a dataset")
+    if dtype is not None and ds.dtype != np.dtype(dtype):
+        raise DataFormatError(f"{p}: dataset '{name}' has dtype {ds.dtype}, expected {np.dtype(dtype)}")
+    if len(ds.shape) != ndim:
+        raise DataFormatError(f"{p}: dataset '{name}' has shape {ds.shape}, expected {ndim}-D")
+    return ds
+
+
+def _read_fields(f: h5py.File, p: Path, load_frames: bool) -> dict[str, Any]:
+    emg = _dataset(f, p, "emg", np.int16, 2)
+    out: dict[str, Any] = {
+        "subject_id": int(_num_attr(f, "subject_id", p, "iu")),
+        "fs": float(_num_attr(emg, "fs", p)),
+        "scale_uV": float(_num_attr(emg, "scale_uV", p)),
+        "emg": emg[()],
+        "emg_label": _dataset(f, p, "emg_label", np.int16, 1)[()],
+        "emg_trial": _dataset(f, p, "emg_trial", np.int16, 1)[()],
+        "frame_t": _dataset(f, p, "frame_t", np.float64, 1)[()],
+        "frame_trial": _dataset(f, p, "frame_trial", np.int16, 1)[()],
+        "crop_origin": _dataset(f, p, "crop_origin", np.int32, 2)[()],
+        "attrs": _user_attrs(f, p),
+    }
+    ds = _dataset(f, p, "trials", None, 1)
+    missing = [n for n in TRIAL_DTYPE.names if ds.dtype.names is None or n not in ds.dtype.names]
+    if missing:
+        raise DataFormatError(
+            f"{p}: dataset 'trials' has dtype {ds.dtype}, expected a compound with fields {TRIAL_DTYPE.names}"
+        )
+    t = ds[()]
+    out["trials"] = make_trials(t["start"], t["stop"], t["motion"], t["repetition"])
+    origin = f["crop_origin"]
+    if any(k in origin.attrs for k in _CAMERA_KEYS):
+        cam = {k: _num_attr(origin, k, p) for k in _CAMERA_KEYS}
+        try:
+            out["intrinsics"] = CameraIntrinsics(**cam)
+        except InvalidInputError as e:
+            raise DataFormatError(f"{p}: camera attributes of 'crop_origin' are invalid: {e}") from None
+    if load_frames and "depth" in f:
+        out["depth"] = _dataset(f, p, "depth", np.uint16, 3)[()]
+    if load_frames and "rgb" in f:
+        out["rgb"] = _dataset(f, p, "rgb", np.uint8, 4)[()]
+    if "joints" in f:
+        joints = _dataset(f, p, "joints", np.float32, 2)
+        out["joints"] = joints[()]
+        out["joints_fs"] = float(_num_attr(joints, "fs", p))
+        names = _dataset(f, p, "joint_names", None, 1)
+        if h5py.check_string_dtype(names.dtype) is None:
+            raise DataFormatError(f"{p}: dataset 'joint_names' has dtype {names.dtype}, expected strings")
+        out["joint_names"] = tuple(names.asstr()[()])
+    return out
+
+
+_CAMERA_KEYS = ("width", "height", "fx", "fy", "cx", "cy")
+
+
+def _user_attrs(f: h5py.File, p: Path) -> dict[str, Any]:
+    try:
+        json_keys = set(json.loads(_str_attr(f.attrs, "json_attrs", p, "root")))
+    except json.JSONDecodeError as e:
+        raise DataFormatError(f"{p}: root attribute 'json_attrs' is not JSON ({e})") from None
+    out: dict[str, Any] = {}
+    for key, value in f.attrs.items():
+        if key in RESERVED_ATTRS:
+            continue
+        if isinstance(value, bytes):
+            value = value.decode("utf-8", "replace")
+        if key in json_keys:
+            try:
+                out[key] = json.loads(value)
+            except (TypeError, json.JSONDecodeError) as e:
+                raise DataFormatError(f"{p}: root attribute {key!r} is not valid JSON ({e})") from None
+        elif isinstance(value, np.ndarray):
+            out[key] = value.tolist()
+        elif isinstance(value, np.generic):
+            out[key] = value.item()
+        else:
+            out[key] = value
+    return out

@@ -1,0 +1,56 @@
+"""Multiclass classifiers of the paper: ADAG-SVM, DAG-SVM, the OvO/OvR/KNN/FCM baselines, the (C, γ)
+search and the node-order sensitivity analysis."""
+
+from him.classify.baselines import CLASSIFIER_NAMES, make_classifier, make_knn, make_ovo, make_ovr
+from him.classify.fcm import FuzzyCMeansClassifier, fcm_memberships
+from him.classify.graphs import (
+    GraphTrace,
+    adag_predict,
+    adag_trace,
+    dag_predict,
+    dag_trace,
+    ovo_vote,
+    pair_index_table,
+    pair_list,
+)
+from him.classify.order import OrderSensitivity, OrderSummary, order_sensitivity
+from him.classify.pairwise import ADAGClassifier, DAGClassifier
+from him.classify.search import (
+    C_EXPONENTS,
+    GAMMA_EXPONENTS,
+    PairSearchResult,
+    RefinementStep,
+    SearchResult,
+    grid_search,
+    grid_search_per_pair,
+)
+
+__all__ = [
+    "CLASSIFIER_NAMES",
+    "C_EXPONENTS",
+    "GAMMA_EXPONENTS",
+    "ADAGClassifier",
+    "DAGClassifier",
+    "FuzzyCMeansClassifier",
+    "GraphTrace",
+    "OrderSensitivity",
+    "OrderSummary",
+    "PairSearchResult",
+    "RefinementStep",
+    "SearchResult",
+    "adag_predict",
+    "adag_trace",
+    "dag_predict",
+    "dag_trace",
+    "fcm_memberships",
+    "grid_search",
+    "grid_search_per_pair",
+    "make_classifier",
+    "make_knn",
+    "make_ovo",
+    "make_ovr",
+    "order_sensitivity",
+    "ovo_vote",
+    "pair_index_table",
+    "pair_list",
+]

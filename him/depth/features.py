@@ -1,0 +1,332 @@
+"""Distance and curvature features of a segmented hand (Eq. 20–25), the Kinect half of Eq. 26.
+
+**Distance features** (Eq. 20–21). ``O`` is the largest external contour of the hand mask (every
+boundary pixel, ``cv2.CHAIN_APPROX_NONE``). The angle of a contour point about the palm centre ``C`` is
+measured counter-clockwise *as the image is displayed* (from the image +x axis towards image −y) and
+the circle is cut into ``n_sectors`` equal sectors; ``H(θ_q)`` is the largest distance from ``C`` of
+the contour points in sector ``q``, and the feature is ``H(θ_q) / L_max`` with ``L_max`` the largest
+distance over the whole contour, so features lie in [0, 1] and their maximum is 1. A sector without a
+contour point gives 0. Alignment (``alignment``): ``"image"`` (default) starts sector 0 at the image x
+axis, which keeps the hand's orientation as information (the camera and the forearm are fixed while an
+in-hand motion is performed); ``"max"`` rotates the sectors so that the direction of ``L_max`` lies at
+the centre of sector 0, for rotation invariance. The paper's per-motion "aligned histogram" (alignment
+to a template of each motion g, giving features ``f_{g,j}``) needs class templates from training data;
+it is left to the classifier, which sees the unaligned histogram.
+
+**Curvature features** (Eq. 22–24). For each of ``U`` disc radii (metric, ``radii_m``, the paper's 15
+radii from 0.5 cm to 3 cm) the radius in pixels is ``r_px = r_m · fx / z`` with ``z`` the median depth
+of the hand. ``V(x_i, u)`` is the fraction of the disc ``B_u(x_i)`` covered by the hand mask (Eq. 22
+with ``M`` the binary hand mask: a straight edge gives 0.5, a convex tip less, a concave gap more). It
+is computed with one filter per radius (the mask convolved with a normalised, anti-aliased disc kernel)
+sampled at the contour points. Contour pixels lie half a pixel inside the true edge, which would bias a
+straight edge to 0.5 + O(1/r); the filter response is therefore sampled bilinearly half a pixel along
+the outward normal (from the gradient of the lightly smoothed mask), where a straight edge gives 0.5.
+``[0, 1]`` is cut into ``n_bins`` equal bins ``((b−1)/N, b/N]`` (Eq. 23; a value of exactly 0 goes to
+the first bin) and ``f_{b,u}`` is the count of contour points in bin ``b`` for radius ``u`` divided by
+``|O|`` (Eq. 24), so each radius row sums to 1. The default ``n_bins = 11`` is odd so that the value of
+a straight edge, 0.5, lies in the middle of a bin rather than on the edge between two. The hand
+may leave the crop (a forearm cut by the border): pixels outside the frame count as not-hand, so the
+crop border is part of the contour and looks like a straight edge.
+
+**Vector** (Eq. 25): ``[distance (n_sectors), curvature (U · n_bins, radius-major)]``. An invalid frame
+gives ``valid=False`` and a zero vector (never NaN) so that a classifier pipeline can drop or flag it.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+from dataclasses import dataclass, field
+from typing import Literal, NamedTuple
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from him.depth.camera import CameraIntrinsics
+from him.depth.segment import HandSegmentation, SegmentationParams, segment_hand
+from him.errors import InvalidInputError
+
+__all__ = [
+    "KinectFeatureBatch",
+    "KinectFeatureParams",
+    "KinectFeatures",
+    "contour_disc_fractions",
+    "curvature_features",
+    "distance_features",
+    "feature_names",
+    "hand_contour",
+    "kinect_features",
+    "kinect_features_batch",
+    "metric_radius_px",
+]
+
+logger = logging.getLogger(__name__)
+
+_ALIGNMENTS = ("image", "max")
+_PAPER_RADII_M: tuple[float, ...] = tuple(float(r) for r in np.linspace(0.005, 0.03, 15))
+
+
+@dataclass(frozen=True)
+class KinectFeatureParams:
+    """Parameters of :func:`kinect_features`.
+
+    Attributes:
+        segmentation: the hand segmentation's parameters (T, T_v, skin range, smoothing, …).
+        n_sectors: number of angular sectors of the distance features, >= 4.
+        alignment: ``"image"`` (sectors from the image x axis) or ``"max"`` (sector 0 centred on the
+            direction of the largest distance).
+        radii_m: the U disc radii of the curvature features in metres, > 0 (default: 15 from 0.5 to
+            3 cm, the paper's).
+        n_bins: N, the number of bins of [0, 1] for the curvature, >= 2.
+    """
+
+    segmentation: SegmentationParams = field(default_factory=SegmentationParams)
+    n_sectors: int = 36
+    alignment: Literal["image", "max"] = "image"
+    radii_m: tuple[float, ...] = _PAPER_RADII_M
+    n_bins: int = 11
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.segmentation, SegmentationParams):
+            raise InvalidInputError(
+                f"segmentation must be a SegmentationParams, got {type(self.segmentation).__name__}"
+            )
+        if int(self.n_sectors) != self.n_sectors or self.n_sectors < 4:
+            raise InvalidInputError(f"n_sectors must be an integer >= 4, got {self.n_sectors!r}")
+        if self.alignment not in _ALIGNMENTS:
+            raise InvalidInputError(f"unknown alignment {self.alignment!r}; expected one of: image, max")
+        r = np.asarray(self.radii_m, dtype=np.float64)
+        if r.ndim != 1 or r.size == 0 or not np.all(np.isfinite(r)) or np.any(r <= 0):
+            raise InvalidInputError(
+                f"radii_m must be a non-empty sequence of finite radii > 0, got {self.radii_m!r}"
+            )
+        if int(self.n_bins) != self.n_bins or self.n_bins < 2:
+            raise InvalidInputError(f"n_bins must be an integer >= 2, got {self.n_bins!r}")
+
+    @property
+    def n_features(self) -> int:
+        """Length D of the feature vector, ``n_sectors + len(radii_m) * n_bins``."""
+        return int(self.n_sectors) + len(self.radii_m) * int(self.n_bins)
+
+
+class KinectFeatures(NamedTuple):
+    """Result of :func:`kinect_features`: ``vector`` (D,) float64 (zeros when not valid)."""
+
+    vector: np.ndarray
+    valid: bool
+    reason: str
+    segmentation: HandSegmentation
+
+
+class KinectFeatureBatch(NamedTuple):
+    """Result of :func:`kinect_features_batch`: X (m, D) float64, valid (m,) bool, one reason per frame."""
+
+    X: np.ndarray
+    valid: np.ndarray
+    reasons: tuple[str, ...]
+
+
+def feature_names(params: KinectFeatureParams | None = None) -> list[str]:
+    """Names of the D features, in vector order: ``dist_s00`` …, then ``curv_u00_r0.50cm_b01`` …."""
+    p = KinectFeatureParams() if params is None else params
+    names = [f"dist_s{q:02d}" for q in range(p.n_sectors)]
+    for u, r in enumerate(p.radii_m):
+        names += [f"curv_u{u:02d}_r{100 * r:.2f}cm_b{b + 1:02d}" for b in range(p.n_bins)]
+    return names
+
+
+def metric_radius_px(radius_m: npt.ArrayLike, depth_m: float, fx: float) -> np.ndarray:
+    """Pinhole size of a metric radius at depth ``depth_m``: ``r_px = r_m · fx / depth_m`` (pixels)."""
+    if not (np.isfinite(depth_m) and depth_m > 0):
+        raise InvalidInputError(f"depth_m must be finite and > 0, got {depth_m!r}")
+    return np.asarray(radius_m, dtype=np.float64) * float(fx) / float(depth_m)
+
+
+def hand_contour(mask: npt.ArrayLike) -> np.ndarray:
+    """The largest external contour of a (H, W) bool mask, (n, 2) int (u, v); (0, 2) if the mask is empty."""
+    m = np.asarray(mask)
+    if m.ndim != 2:
+        raise InvalidInputError(f"mask must be a 2-D (H, W) image, got shape {m.shape}")
+    padded = np.pad(m.astype(np.uint8), 1)
+    contours, _ = cv2.findContours(padded, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return np.zeros((0, 2), dtype=np.int64)
+    best = max(contours, key=lambda c: (cv2.contourArea(c), len(c)))
+    return best.reshape(-1, 2).astype(np.int64) - 1
+
+
+def distance_features(
+    contour: npt.ArrayLike, center: tuple[float, float], n_sectors: int = 36, alignment: str = "image"
+) -> np.ndarray:
+    """Eq. 20–21: per-sector maximum contour distance to ``center`` over ``L_max``, (n_sectors,) in [0, 1].
+
+    Args:
+        contour: (n, 2) contour points (u, v) in pixels.
+        center: palm centre (u, v) in pixels.
+        n_sectors: number of equal angular sectors.
+        alignment: ``"image"`` or ``"max"`` (see the module docstring).
+    """
+    pts = np.asarray(contour, dtype=np.float64).reshape(-1, 2)
+    if alignment not in _ALIGNMENTS:
+        raise InvalidInputError(f"unknown alignment {alignment!r}; expected one of: image, max")
+    out = np.zeros(int(n_sectors))
+    du, dv = pts[:, 0] - center[0], pts[:, 1] - center[1]
+    d = np.hypot(du, dv)
+    if d.size == 0 or d.max() <= 0:
+        return out
+    theta = np.arctan2(-dv, du)
+    width = 2 * np.pi / n_sectors
+    if alignment == "max":
+        theta = theta - theta[int(np.argmax(d))] + width / 2
+    q = np.floor(np.mod(theta, 2 * np.pi) / width).astype(np.int64) % n_sectors
+    np.maximum.at(out, q, d)
+    return out / d.max()
+
+
+@functools.lru_cache(maxsize=64)
+def _radius_grid(n: int) -> np.ndarray:
+    """(2n + 1, 2n + 1) float32 distances of the pixel centres to the centre pixel."""
+    y, x = np.mgrid[-n : n + 1, -n : n + 1]
+    return np.hypot(x, y).astype(np.float32)
+
+
+def _disc_kernel(radius_px: float) -> np.ndarray:
+    """Anti-aliased disc of radius ``radius_px`` (pixel coverage ≈ clip(r + 0.5 − ρ, 0, 1)), sum 1."""
+    k = np.clip(np.float32(radius_px + 0.5) - _radius_grid(int(np.ceil(radius_px + 0.5))), 0.0, 1.0)
+    return k / k.sum()
+
+
+def _bilinear_weights(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Corner indices and weights of bilinear sampling at float (u, v), all corners assumed inside."""
+    u0, v0 = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
+    a, b = u - u0, v - v0
+    return u0, v0, (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
+
+
+def contour_disc_fractions(
+    mask: npt.ArrayLike, contour: npt.ArrayLike, radii_px: npt.ArrayLike
+) -> np.ndarray:
+    """Eq. 22: fraction of each disc ``B_u(x_i)`` inside ``mask``, (U, n) float64 in [0, 1].
+
+    Args:
+        mask: (H, W) bool hand mask.
+        contour: (n, 2) int contour points (u, v) of the mask.
+        radii_px: (U,) disc radii in pixels, > 0.
+    """
+    m = np.asarray(mask)
+    if m.ndim != 2:
+        raise InvalidInputError(f"mask must be a 2-D (H, W) image, got shape {m.shape}")
+    pts = np.asarray(contour, dtype=np.int64).reshape(-1, 2)
+    radii = np.atleast_1d(np.asarray(radii_px, dtype=np.float64))
+    if radii.ndim != 1 or not np.all(np.isfinite(radii)) or np.any(radii <= 0):
+        raise InvalidInputError(f"radii_px must be finite radii > 0, got {radii_px!r}")
+    if pts.shape[0] == 0:
+        return np.zeros((radii.size, 0))
+    if pts.min() < 0 or pts[:, 0].max() >= m.shape[1] or pts[:, 1].max() >= m.shape[0]:
+        raise InvalidInputError(
+            f"contour points must lie inside the {m.shape} mask, got u in [{pts[:, 0].min()}, "
+            f"{pts[:, 0].max()}], v in [{pts[:, 1].min()}, {pts[:, 1].max()}]"
+        )
+    # The window around the contour with the largest disc as margin, clipped to the frame (the filter
+    # cost grows with its area) and padded with one not-hand pixel so that every bilinear corner of a
+    # sample half a pixel outside the frame exists; outside the frame counts as not-hand.
+    margin = int(np.ceil(radii.max())) + 2
+    h, w = m.shape
+    c0, r0 = max(int(pts[:, 0].min()) - margin, 0), max(int(pts[:, 1].min()) - margin, 0)
+    c1, r1 = min(int(pts[:, 0].max()) + margin + 1, w), min(int(pts[:, 1].max()) + margin + 1, h)
+    sub = np.pad(m[r0:r1, c0:c1].astype(np.float32), 1)
+    c0, r0 = c0 - 1, r0 - 1
+    u, v = pts[:, 0] - c0, pts[:, 1] - r0
+    smooth = cv2.GaussianBlur(sub, (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
+    gu = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
+    gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
+    norm = np.hypot(gu, gv)
+    scale = np.divide(0.5, norm, out=np.zeros_like(norm), where=norm > 1e-6)
+    # The mask gradient points into the hand, so the outward half-pixel step is against it.
+    iu, iv, w00, w10, w01, w11 = _bilinear_weights(u - gu * scale, v - gv * scale)
+    out = np.empty((radii.size, pts.shape[0]))
+    for k, r in enumerate(radii):
+        f = cv2.filter2D(sub, cv2.CV_32F, _disc_kernel(r), borderType=cv2.BORDER_CONSTANT)
+        out[k] = f[iv, iu] * w00 + f[iv, iu + 1] * w10 + f[iv + 1, iu] * w01 + f[iv + 1, iu + 1] * w11
+    return np.clip(out, 0.0, 1.0)
+
+
+def curvature_features(fractions: npt.ArrayLike, n_bins: int = 11) -> np.ndarray:
+    """Eq. 23–24: (U, n) disc fractions → (U, n_bins) histogram rows, each normalised by ``|O| = n``."""
+    f = np.asarray(fractions, dtype=np.float64)
+    if f.ndim != 2:
+        raise InvalidInputError(f"fractions must be a 2-D (U, n) array, got shape {f.shape}")
+    out = np.zeros((f.shape[0], int(n_bins)))
+    if f.shape[1] == 0:
+        return out
+    b = np.clip(np.ceil(f * n_bins).astype(np.int64), 1, n_bins) - 1
+    for u in range(f.shape[0]):
+        out[u] = np.bincount(b[u], minlength=n_bins)
+    return out / f.shape[1]
+
+
+def kinect_features(
+    depth: npt.ArrayLike,
+    rgb: npt.ArrayLike | None,
+    intrinsics: CameraIntrinsics,
+    params: KinectFeatureParams | None = None,
+) -> KinectFeatures:
+    """F_Kinect of Eq. 25 for one frame: segment the hand, then distance and curvature features.
+
+    Args:
+        depth: (H, W) uint16 millimetres (0 = no reading) or float metres.
+        rgb: (H, W, 3) uint8 registered colour, or None for depth alone.
+        intrinsics: the camera of this frame, shape (H, W).
+        params: feature parameters; defaults to ``KinectFeatureParams()``.
+
+    Returns:
+        :class:`KinectFeatures` with ``vector`` (D,) float64, D = ``params.n_features``; zeros and
+        ``valid=False`` with a reason when no hand was found.
+
+    Raises:
+        InvalidInputError: malformed depth, rgb or intrinsics (see :func:`segment_hand`).
+    """
+    p = KinectFeatureParams() if params is None else params
+    seg = segment_hand(depth, rgb, intrinsics, p.segmentation)
+    zeros = np.zeros(p.n_features)
+    if not seg.valid:
+        return KinectFeatures(zeros, False, seg.reason, seg)
+    contour = hand_contour(seg.mask)
+    if contour.shape[0] < 8:
+        reason = f"hand contour has {contour.shape[0]} points, fewer than 8"
+        logger.debug("kinect features failed: %s", reason)
+        return KinectFeatures(zeros, False, reason, seg)
+    dist = distance_features(contour, seg.center, p.n_sectors, p.alignment)
+    radii_px = metric_radius_px(p.radii_m, seg.depth_hand_m, intrinsics.fx)
+    curv = curvature_features(contour_disc_fractions(seg.mask, contour, radii_px), p.n_bins)
+    return KinectFeatures(np.concatenate([dist, curv.ravel()]), True, "", seg)
+
+
+def kinect_features_batch(
+    depth: npt.ArrayLike,
+    rgb: npt.ArrayLike | None,
+    intrinsics: CameraIntrinsics,
+    params: KinectFeatureParams | None = None,
+) -> KinectFeatureBatch:
+    """:func:`kinect_features` over frames: depth (m, H, W), rgb (m, H, W, 3) or None → X (m, D).
+
+    Invalid frames are rows of zeros with ``valid[i] = False`` and their reason in ``reasons[i]``.
+    """
+    p = KinectFeatureParams() if params is None else params
+    d = np.asarray(depth)
+    if d.ndim != 3:
+        raise InvalidInputError(f"depth must be a (m, H, W) stack of frames, got shape {d.shape}")
+    c = None if rgb is None else np.asarray(rgb)
+    if c is not None and c.shape != (*d.shape, 3):
+        raise InvalidInputError(
+            f"rgb must have shape {(*d.shape, 3)} to match depth {d.shape}, got {c.shape}"
+        )
+    X = np.zeros((d.shape[0], p.n_features))
+    valid = np.zeros(d.shape[0], dtype=bool)
+    reasons: list[str] = []
+    for i in range(d.shape[0]):
+        r = kinect_features(d[i], None if c is None else c[i], intrinsics, p)
+        X[i], valid[i] = r.vector, r.valid
+        reasons.append(r.reason)
+    return KinectFeatureBatch(X, valid, tuple(reasons))

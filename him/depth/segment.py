@@ -1,0 +1,285 @@
+"""Hand segmentation from a Kinect depth frame, with or without its registered colour (Eq. 16–19).
+
+The pipeline, in the paper's order:
+
+1. **Skin** (Eq. 16, colour only): Cr of BT.601 studio-swing YCbCr (:func:`him.depth.color.rgb_to_cr`)
+   inside ``skin_cr_range`` (the paper's [125, 188]); the binary skin mask is median filtered
+   (``smoothing_px``) to remove speckle, the paper's "smoothing process".
+2. **Depth** (Eq. 17): ``S = {P < V + T}``. ``V`` is the nearest depth of the hand, taken robustly as
+   the depth of the ``(near_outliers_px + 1)``-th nearest valid pixel (of the valid *skin* pixels when
+   colour is given), so that up to ``near_outliers_px`` flying pixels nearer than the hand do not move
+   it; a pixel count rather than a percentile keeps this independent of the frame size. 0 (no
+   reading) is ignored.
+   ``T`` is ``depth_threshold_m``: the paper uses 50 cm with its hand far from any surface; the default
+   here is 0.12 m, thick enough for a tilted hand and its wrist (a hand is 3–4 cm thick, fingers tilt
+   by a few cm) and thin enough to drop a desk or body 15 cm or more behind the hand.
+3. **Mask**: skin AND depth when colour is given, depth alone otherwise; a morphological opening then
+   closing with an elliptical ``smoothing_px`` kernel smooths the edge; the largest 8-connected
+   component is kept (the hand).
+4. **Density and template** (Eq. 18–19): the point density ``M`` is the hand mask filtered with a
+   Gaussian of standard deviation ``density_sigma_m`` (metres at the hand's depth, so the same for a
+   near and a far hand); it peaks in the palm, where hand points are densest. The template is
+   ``M^T = mask ∧ (M ≥ T_v · max M)``, ``T_v = template_threshold`` (the paper's 0.95).
+5. **Start point and circle fit**: "the start of the hand detection" is taken as the centroid of the
+   hand mask; ``G_start`` is the template pixel nearest to it. The palm circle is fitted as the
+   maximum inscribed circle reached from ``G_start``: hill climbing on the Euclidean distance transform
+   of the mask (the radius of the largest circle inside the hand centred at each pixel) until no
+   neighbour gives a larger circle. Its centre is the palm centre ``C`` and its radius the palm radius.
+   Pixels outside the frame count as not-hand, so the circle stays inside the crop.
+
+A frame that cannot be segmented gives ``valid=False`` and a ``reason``; nothing here raises on
+image content, only on malformed input.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from him.depth.camera import CameraIntrinsics
+from him.depth.color import SKIN_CR_RANGE, rgb_to_cr
+from him.errors import InvalidInputError
+
+__all__ = [
+    "HandSegmentation",
+    "SegmentationParams",
+    "as_depth_m",
+    "depth_mask",
+    "segment_hand",
+    "skin_mask",
+]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class SegmentationParams:
+    """Parameters of :func:`segment_hand` (see the module docstring for the role of each).
+
+    Attributes:
+        depth_threshold_m: ``T`` of Eq. 17 in metres, > 0.
+        near_outliers_px: number of nearest valid pixels ignored when taking ``V``, >= 0.
+        template_threshold: ``T_v`` of Eq. 19, in (0, 1].
+        skin_cr_range: (low, high) Cr interval of skin, Eq. 16 units (0–255), low < high.
+        smoothing_px: odd kernel size in pixels of the median filter and the open/close; 1 = none.
+        density_sigma_m: standard deviation of the Gaussian point density, metres at the hand, > 0.
+        min_area_px: smallest hand mask, in pixels, accepted as a hand.
+    """
+
+    depth_threshold_m: float = 0.12
+    near_outliers_px: int = 20
+    template_threshold: float = 0.95
+    skin_cr_range: tuple[float, float] = SKIN_CR_RANGE
+    smoothing_px: int = 5
+    density_sigma_m: float = 0.02
+    min_area_px: int = 100
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.depth_threshold_m) and self.depth_threshold_m > 0):
+            raise InvalidInputError(
+                f"depth_threshold_m must be finite and > 0, got {self.depth_threshold_m!r}"
+            )
+        if int(self.near_outliers_px) != self.near_outliers_px or self.near_outliers_px < 0:
+            raise InvalidInputError(
+                f"near_outliers_px must be an integer >= 0, got {self.near_outliers_px!r}"
+            )
+        if not 0.0 < self.template_threshold <= 1.0:
+            raise InvalidInputError(f"template_threshold must be in (0, 1], got {self.template_threshold!r}")
+        lo, hi = self.skin_cr_range
+        if not (0.0 <= lo < hi <= 255.0):
+            raise InvalidInputError(
+                f"skin_cr_range must be (low, high) with 0 <= low < high <= 255, got {(lo, hi)!r}"
+            )
+        if int(self.smoothing_px) != self.smoothing_px or self.smoothing_px < 1 or self.smoothing_px % 2 == 0:
+            raise InvalidInputError(f"smoothing_px must be an odd integer >= 1, got {self.smoothing_px!r}")
+        if not (np.isfinite(self.density_sigma_m) and self.density_sigma_m > 0):
+            raise InvalidInputError(f"density_sigma_m must be finite and > 0, got {self.density_sigma_m!r}")
+        if int(self.min_area_px) != self.min_area_px or self.min_area_px < 1:
+            raise InvalidInputError(f"min_area_px must be an integer >= 1, got {self.min_area_px!r}")
+
+
+class HandSegmentation(NamedTuple):
+    """Result of :func:`segment_hand`.
+
+    When ``valid`` is False the mask is all False, the numbers are 0.0 and ``reason`` says why.
+
+    Attributes:
+        mask: (H, W) bool, the hand.
+        center: (u, v) palm centre C in pixels (column, row).
+        palm_radius_px: radius of the palm circle in pixels.
+        depth_ref_m: V of Eq. 17, the nearest depth of the hand, metres.
+        depth_hand_m: median depth of the hand mask, metres (used to turn metric sizes into pixels).
+        valid: whether a hand was found.
+        reason: "" when valid, else what went wrong.
+    """
+
+    mask: np.ndarray
+    center: tuple[float, float]
+    palm_radius_px: float
+    depth_ref_m: float
+    depth_hand_m: float
+    valid: bool
+    reason: str
+
+
+def _invalid(shape: tuple[int, int], reason: str, depth_ref_m: float = 0.0) -> HandSegmentation:
+    logger.debug("hand segmentation failed: %s", reason)
+    return HandSegmentation(np.zeros(shape, dtype=bool), (0.0, 0.0), 0.0, depth_ref_m, 0.0, False, reason)
+
+
+def as_depth_m(depth: npt.ArrayLike) -> np.ndarray:
+    """A depth frame as (H, W) float32 metres, 0 where there is no reading.
+
+    Args:
+        depth: (H, W) uint16 millimetres with 0 = no reading (the Kinect format), or floating-point
+            metres with 0, negative or non-finite = no reading.
+    """
+    d = np.asarray(depth)
+    if d.ndim != 2:
+        raise InvalidInputError(f"depth must be a 2-D (H, W) image, got shape {d.shape}")
+    if d.dtype == np.uint16:
+        return d.astype(np.float32) * np.float32(1e-3)
+    if d.dtype.kind == "f":
+        out = d.astype(np.float32)
+        out[~np.isfinite(out) | (out < 0)] = 0.0
+        return out
+    raise InvalidInputError(f"depth must be uint16 millimetres or floating-point metres, got dtype {d.dtype}")
+
+
+def _check_rgb(rgb: npt.ArrayLike, shape: tuple[int, int]) -> np.ndarray:
+    c = np.asarray(rgb)
+    if c.shape != (*shape, 3):
+        raise InvalidInputError(f"rgb must have shape {(*shape, 3)} to match depth {shape}, got {c.shape}")
+    if c.dtype != np.uint8:
+        raise InvalidInputError(f"rgb must be uint8, got dtype {c.dtype}")
+    return c
+
+
+def skin_mask(
+    rgb: npt.ArrayLike, cr_range: tuple[float, float] = SKIN_CR_RANGE, smoothing_px: int = 5
+) -> np.ndarray:
+    """Eq. 16 skin mask: (H, W, 3) uint8 RGB → (H, W) bool, Cr in ``cr_range``, median filtered.
+
+    ``smoothing_px`` is the (odd) median kernel size; 1 disables the filter.
+    """
+    c = np.asarray(rgb)
+    if c.ndim != 3 or c.shape[2] != 3 or c.dtype != np.uint8:
+        raise InvalidInputError(f"rgb must be an (H, W, 3) uint8 image, got shape {c.shape}, dtype {c.dtype}")
+    cr = rgb_to_cr(c)
+    m = ((cr >= cr_range[0]) & (cr <= cr_range[1])).astype(np.uint8)
+    if smoothing_px > 1:
+        m = cv2.medianBlur(m * 255, int(smoothing_px)) > 127
+    return m.astype(bool)
+
+
+def depth_mask(
+    depth_m: np.ndarray, threshold_m: float, near_outliers_px: int = 20, within: np.ndarray | None = None
+) -> tuple[np.ndarray, float]:
+    """Eq. 17: pixels nearer than ``V + T``; returns ``(mask (H, W) bool, V in metres)``.
+
+    Args:
+        depth_m: (H, W) depth in metres, 0 = no reading.
+        threshold_m: T in metres.
+        near_outliers_px: ``V`` is the depth of the ``(near_outliers_px + 1)``-th nearest valid pixel
+            (the farthest valid pixel if there are fewer).
+        within: (H, W) bool, restricts the pixels that define ``V`` (e.g. the skin mask).
+
+    When no pixel qualifies the mask is empty and ``V`` is 0.0.
+    """
+    valid = depth_m > 0
+    ref = valid if within is None else valid & within
+    if not ref.any():
+        return np.zeros(depth_m.shape, dtype=bool), 0.0
+    z = depth_m[ref]
+    k = min(int(near_outliers_px), z.size - 1)
+    v_near = float(np.partition(z, k)[k])
+    return valid & (depth_m < v_near + threshold_m), v_near
+
+
+def _largest_component(mask_u8: np.ndarray) -> np.ndarray:
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask_u8, connectivity=8)
+    if n <= 1:
+        return np.zeros(mask_u8.shape, dtype=bool)
+    best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    return labels == best
+
+
+def _hill_climb(dist: np.ndarray, start: tuple[int, int], step: int = 2) -> tuple[int, int]:
+    """Move from ``start = (row, col)`` to a local maximum of ``dist`` (windows of ± ``step``)."""
+    h, w = dist.shape
+    r, c = start
+    for _ in range(h + w):
+        r0, c0 = max(r - step, 0), max(c - step, 0)
+        win = dist[r0 : r + step + 1, c0 : c + step + 1]
+        k = int(np.argmax(win))
+        rr, cc = r0 + k // win.shape[1], c0 + k % win.shape[1]
+        if dist[rr, cc] <= dist[r, c]:
+            break
+        r, c = rr, cc
+    return r, c
+
+
+def segment_hand(
+    depth: npt.ArrayLike,
+    rgb: npt.ArrayLike | None,
+    intrinsics: CameraIntrinsics,
+    params: SegmentationParams | None = None,
+) -> HandSegmentation:
+    """Segment the hand and fit the palm circle (Eq. 16–19; see the module docstring).
+
+    Args:
+        depth: (H, W) uint16 millimetres (0 = no reading) or float metres (see :func:`as_depth_m`).
+        rgb: (H, W, 3) uint8 registered colour frame, or None for depth alone.
+        intrinsics: the camera of this (cropped) frame; its shape must be (H, W); ``fx`` turns metric
+            sizes into pixels.
+        params: segmentation parameters; defaults to ``SegmentationParams()``.
+
+    Returns:
+        A :class:`HandSegmentation`; ``valid=False`` with a reason for a frame without a hand.
+
+    Raises:
+        InvalidInputError: depth not 2-D or of another dtype, rgb of another shape or dtype,
+            intrinsics of another image size.
+    """
+    p = SegmentationParams() if params is None else params
+    z = as_depth_m(depth)
+    shape = z.shape
+    if intrinsics.shape != shape:
+        raise InvalidInputError(f"intrinsics are for an image of shape {intrinsics.shape}, depth has {shape}")
+    skin = None
+    if rgb is not None:
+        skin = skin_mask(_check_rgb(rgb, shape), p.skin_cr_range, p.smoothing_px)
+    if not (z > 0).any():
+        return _invalid(shape, "no valid depth pixels (all 0 = no reading)")
+    if skin is not None and not (skin & (z > 0)).any():
+        return _invalid(shape, "no skin pixels (Cr in range) with a valid depth")
+    near, v_near = depth_mask(z, p.depth_threshold_m, p.near_outliers_px, within=skin)
+    m = near if skin is None else near & skin
+    m_u8 = m.astype(np.uint8)
+    if p.smoothing_px > 1:
+        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.smoothing_px, p.smoothing_px))
+        m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_OPEN, kernel)
+        m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_CLOSE, kernel)
+    hand = _largest_component(m_u8)
+    area = int(hand.sum())
+    if area < p.min_area_px:
+        return _invalid(shape, f"hand mask has {area} pixels, fewer than min_area_px={p.min_area_px}", v_near)
+    hand_u8 = hand.astype(np.uint8)
+    z_hand = float(np.median(z[hand & (z > 0)]))  # closing may add pixels without a reading
+    sigma_px = max(p.density_sigma_m * intrinsics.fx / z_hand, 0.5)
+    density = cv2.GaussianBlur(hand_u8.astype(np.float32), (0, 0), sigma_px, borderType=cv2.BORDER_CONSTANT)
+    m_max = float(density[hand].max())
+    template = hand & (density >= p.template_threshold * m_max)
+    rows, cols = np.nonzero(template)
+    vv, uu = np.nonzero(hand)
+    cy, cx = vv.mean(), uu.mean()
+    k = int(np.argmin((rows - cy) ** 2 + (cols - cx) ** 2))
+    dist = cv2.distanceTransform(np.pad(hand_u8, 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    r, c = _hill_climb(dist, (int(rows[k]), int(cols[k])))
+    radius = max(float(dist[r, c]) - 0.5, 0.5)
+    return HandSegmentation(hand, (float(c), float(r)), radius, v_near, z_hand, True, "")

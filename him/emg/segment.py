@@ -1,0 +1,396 @@
+"""sEMG motion segmentation: the paper's threshold method (Section 4.1, Eq. 12–15), offline and streaming.
+
+How the paper's equations are read here:
+
+* **Sum signal.** Eq. 13 sums the channels, ``u(i) = Σ_j f_j(i)`` (µV); the threshold of Eq. 12 is
+  computed on the same sum signal, so threshold and envelope are the same quantity. The input should be
+  free of DC offset (high-pass it first, e.g. with :class:`him.emg.filters.EMGFilter`), or the offsets
+  add up in the sum.
+* **Threshold (Eq. 12).** From a rest sample (the first 3 s by default), with ``a = |u|``:
+  ``T = 3·mean(a)`` if ``max(a) > 30·mean(a)`` (a few spikes dominate), else ``T = max(a)/3``; then
+  clipped to the paper's 30–100 µV. The clip is in µV of the *amplitude* domain, the domain of ``u``.
+* **Envelope (Eq. 13).** ``F_p(t) = (1/l) Σ_{i=t−l+1..t} u(i)²`` is a moving power (µV²); it is compared
+  with the amplitude threshold as its square root, the moving RMS ``r(t) = sqrt(F_p(t))`` (µV), against
+  ``T`` (µV): like with like. Before the stream has ``l`` samples the missing ones count as zeros, as if
+  the stream were preceded by silence. ``u`` is rounded to 1/4 µV and the window sums are kept in exact
+  int64 arithmetic, so the envelope of a sample does not depend on how the stream was cut into chunks;
+  the rounding error (power 1/192 µV²) is far below any threshold of 30 µV or more.
+* **Onset and offset.** A segment opens when ``r > T`` for ``s`` consecutive samples; its ``start`` is
+  the first of them, the sample whose entry into the window lifted the power above ``T``. It closes
+  when ``r ≤ T`` for ``s`` consecutive samples; if the first of them is ``t'``, the sample that left
+  the window there is ``t' − l``, the last one that carried the contraction, so ``stop = t' − l + 1``
+  (exclusive; at least ``start + 1``). The window's delay is thus compensated at the end, where it would
+  otherwise lengthen every segment by ``l``. ``l = 200`` and ``s = 50`` samples at 4 kHz are
+  ``window_s = 0.05`` s and ``hold_s = 0.0125`` s; any rate works, windows round to whole samples
+  (half up) and are clamped to ≥ 1 sample (at 200 Hz: 10 and 3 samples).
+* **Wave criterion (Eq. 14–15).** The printed equations are garbled; they say a peak counts as a wave
+  when it stands out by at least half of the local range (Eq. 15, ``0.5·(max − min)``). Implemented as a
+  rejection of spurious segments: with ``P`` the segment's peak envelope and ``b`` the baseline (the
+  lowest full-window envelope while the segmenter was idle before the onset), the segment is kept only
+  if the threshold lies in the lower part of its rise, ``T − b ≤ wave_ratio · (P − b)``
+  (``wave_ratio = 0.5``: the threshold is below the half-range level ``(P + b)/2`` of Eq. 15). This
+  rejects noise excursions that barely cross ``T``; ``wave_ratio = 1`` disables it. A segment that
+  begins before any full window was seen has no baseline and passes.
+* **Minimum duration.** Segments shorter than ``min_duration_s`` (0.1 s) are rejected too: an electrode
+  spike lifts the power for one window but gives a segment of a few samples.
+
+:class:`Segmenter` is the one implementation; :func:`segment` runs it over a whole recording, so offline
+and streaming give identical segments.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from him._validation import check_finite, check_positive
+from him.errors import InvalidInputError
+
+__all__ = [
+    "CALIBRATION_S",
+    "THRESHOLD_RANGE_UV",
+    "Segment",
+    "SegmentEvent",
+    "Segmenter",
+    "calibrate_threshold",
+    "moving_rms",
+    "segment",
+]
+
+logger = logging.getLogger(__name__)
+
+CALIBRATION_S = 3.0
+"""Length of the rest sample from which Eq. 12 computes the threshold, s."""
+THRESHOLD_RANGE_UV = (30.0, 100.0)
+"""The paper's allowed range of the threshold T, µV of the sum-signal amplitude."""
+
+_STEPS_PER_UV = 4.0  # resolution of the sum signal in the exact envelope arithmetic
+_MAX_SUM_UV = 1e6  # |u| bound that keeps the int64 window sums far from overflow
+_MAX_WINDOW = 2**62 // int((_MAX_SUM_UV * _STEPS_PER_UV) ** 2)
+
+
+class Segment(NamedTuple):
+    """One motion segment of a recording or stream.
+
+    Attributes:
+        start: first sample of the segment (index in the whole stream).
+        stop: one past its last sample (exclusive).
+        peak: highest moving RMS of the sum signal while the segment was open, µV.
+    """
+
+    start: int
+    stop: int
+    peak: float
+
+
+class SegmentEvent(NamedTuple):
+    """What :meth:`Segmenter.update` reports.
+
+    Attributes:
+        kind: ``"onset"`` (a segment opened; ``segment.stop`` is one past the sample that confirmed it
+            and ``segment.peak`` the envelope there), ``"segment"`` (a segment closed and passed the
+            tests) or ``"rejected"`` (it closed and failed one; ``reason`` says which).
+        segment: the segment.
+        reason: why it was rejected; empty otherwise.
+    """
+
+    kind: str
+    segment: Segment
+    reason: str = ""
+
+
+def _samples(seconds: float, fs: float) -> int:
+    """``seconds`` as a whole number of samples at ``fs`` (half up), at least 1."""
+    return max(1, int(seconds * fs + 0.5))
+
+
+def _as_emg(emg_uV: npt.ArrayLike, name: str = "emg_uV", offset: int = 0) -> np.ndarray:
+    x = np.asarray(emg_uV)
+    if x.ndim != 2 or x.shape[1] == 0:
+        raise InvalidInputError(
+            f"{name} must be (n_samples, n_channels) with ≥ 1 channel, got shape {x.shape}"
+        )
+    try:
+        check_finite(x, name, columns=[f"ch{j}" for j in range(x.shape[1])])
+    except InvalidInputError as err:
+        if offset == 0:
+            raise
+        raise InvalidInputError(
+            f"{err} (sample counted in this chunk, which starts at stream sample {offset})"
+        ) from None
+    return x
+
+
+def _sum_channels(x: np.ndarray) -> np.ndarray:
+    """Across-channel sum (n,) float64, added channel by channel in a fixed order."""
+    u = x[:, 0].astype(np.float64)
+    for j in range(1, x.shape[1]):
+        u += x[:, j]
+    return u
+
+
+def calibrate_threshold(
+    rest_sample_uV: npt.ArrayLike,
+    fs: float,
+    *,
+    duration_s: float = CALIBRATION_S,
+    clip_uV: tuple[float, float] = THRESHOLD_RANGE_UV,
+) -> float:
+    """Segmentation threshold T of Eq. 12 from the first ``duration_s`` of a rest sample.
+
+    Args:
+        rest_sample_uV: (n, C) sEMG at rest, µV; only the first ``duration_s`` seconds are used (all of
+            it when shorter).
+        fs: sampling rate, Hz.
+        duration_s: length of the calibration sample, s (the paper's 3 s).
+        clip_uV: allowed (low, high) range of T, µV.
+
+    Returns:
+        T in µV of the across-channel sum signal.
+
+    Raises:
+        InvalidInputError: bad shape, fewer than 2 samples, a non-finite sample (named by sample and
+            channel), a non-positive ``fs`` or ``duration_s``, or an empty clip range.
+    """
+    fs = check_positive(fs, "fs")
+    duration_s = check_positive(duration_s, "duration_s")
+    low, high = float(clip_uV[0]), float(clip_uV[1])
+    if not (0 < low <= high and np.isfinite(high)):
+        raise InvalidInputError(f"clip_uV must be (low, high) with 0 < low ≤ high, got {clip_uV!r}")
+    x = _as_emg(rest_sample_uV, "rest_sample_uV")
+    n = min(x.shape[0], int(duration_s * fs + 0.5))
+    if n < 2:
+        raise InvalidInputError(f"rest_sample_uV has {x.shape[0]} samples; calibration needs at least 2")
+    if n < duration_s * fs - 0.5:
+        logger.info("calibrating on %.2f s of rest instead of %.2f s", n / fs, duration_s)
+    a = np.abs(_sum_channels(x[:n]))
+    mean, peak = float(a.mean()), float(a.max())
+    raw = 3.0 * mean if peak > 30.0 * mean else peak / 3.0
+    threshold = min(max(raw, low), high)
+    if threshold != raw:
+        logger.info("Eq. 12 threshold %.1f µV clipped to %.1f µV", raw, threshold)
+    return threshold
+
+
+class _MovingPower:
+    """Moving power of Eq. 13 over ``window`` samples, exact across chunks (int64 window sums)."""
+
+    def __init__(self, window: int) -> None:
+        self.window = window
+        self.reset()
+
+    def reset(self) -> None:
+        self._tail = np.zeros(self.window, dtype=np.int64)  # q of the last `window` samples
+        self._sum = 0
+
+    def rms(self, u: np.ndarray, offset: int) -> np.ndarray:
+        """Moving RMS ``sqrt(F_p)`` (n,) µV of the next samples ``u`` (n,) µV of the sum signal."""
+        big = np.flatnonzero(np.abs(u) > _MAX_SUM_UV)
+        if big.size:
+            i = int(big[0])
+            raise InvalidInputError(
+                f"the channel sum is {u[i]:.4g} µV at stream sample {offset + i}; "
+                f"beyond ±{_MAX_SUM_UV:.0e} µV the input cannot be sEMG in µV"
+            )
+        q = np.rint(u * _STEPS_PER_UV).astype(np.int64)
+        q *= q
+        history = np.concatenate([self._tail, q])
+        sums = np.cumsum(q - history[: q.size])
+        sums += self._sum
+        self._sum = int(sums[-1])
+        self._tail = history[-self.window :].copy()
+        return np.sqrt(sums / self.window) / _STEPS_PER_UV
+
+
+def moving_rms(emg_uV: npt.ArrayLike, fs: float, window_s: float = 0.05) -> np.ndarray:
+    """The envelope the segmenter thresholds: moving RMS of the channel sum, (n,) µV (Eq. 13, rooted)."""
+    x = _as_emg(emg_uV)
+    window = _samples(check_positive(window_s, "window_s"), check_positive(fs, "fs"))
+    if x.shape[0] == 0:
+        return np.zeros(0)
+    return _MovingPower(window).rms(_sum_channels(x), 0)
+
+
+class Segmenter:
+    """Streaming motion segmenter (Eq. 12–15); state is carried between chunks.
+
+    Args:
+        fs: sampling rate, Hz.
+        threshold_uV: threshold T on the moving RMS of the channel sum, µV (from
+            :func:`calibrate_threshold`, or see :meth:`from_rest`).
+        window_s: window ``l`` of the moving power, s (0.05 s = 200 samples at 4 kHz).
+        hold_s: run ``s`` of consecutive samples above (below) T that opens (closes) a segment, s
+            (0.0125 s = 50 samples at 4 kHz).
+        min_duration_s: shorter segments are rejected, s.
+        wave_ratio: wave criterion, in (0, 1]; see the module docstring (1 disables it).
+
+    Feed chunks of (n, C) µV to :meth:`update`, end the stream with :meth:`finish`. Segment indices count
+    samples from the start of the stream. Attributes ``window``, ``hold`` and ``min_samples`` are the
+    durations in samples.
+    """
+
+    def __init__(
+        self,
+        fs: float,
+        threshold_uV: float,
+        *,
+        window_s: float = 0.05,
+        hold_s: float = 0.0125,
+        min_duration_s: float = 0.1,
+        wave_ratio: float = 0.5,
+    ) -> None:
+        self.fs = check_positive(fs, "fs")
+        self.threshold_uV = check_positive(threshold_uV, "threshold_uV")
+        self.window = _samples(check_positive(window_s, "window_s"), self.fs)
+        self.hold = _samples(check_positive(hold_s, "hold_s"), self.fs)
+        if not (np.isfinite(min_duration_s) and min_duration_s >= 0):
+            raise InvalidInputError(f"min_duration_s must be finite and ≥ 0 s, got {min_duration_s!r}")
+        self.min_samples = int(min_duration_s * self.fs + 0.5)
+        if not (0 < wave_ratio <= 1):
+            raise InvalidInputError(f"wave_ratio must be in (0, 1], got {wave_ratio!r}")
+        self.wave_ratio = float(wave_ratio)
+        if self.window > _MAX_WINDOW:
+            raise InvalidInputError(f"window_s is {self.window} samples; at most {_MAX_WINDOW} are supported")
+        self._power = _MovingPower(self.window)
+        self.reset()
+
+    @classmethod
+    def from_rest(cls, rest_sample_uV: npt.ArrayLike, fs: float, **kwargs: float) -> Segmenter:
+        """A segmenter whose threshold comes from :func:`calibrate_threshold` on ``rest_sample_uV``."""
+        return cls(fs, calibrate_threshold(rest_sample_uV, fs), **kwargs)
+
+    def reset(self) -> None:
+        """Forget the stream: the next chunk starts a new one at sample 0."""
+        self._power.reset()
+        self._n_seen = 0
+        self._n_channels: int | None = None
+        self._run_above: bool | None = None
+        self._run_start = 0
+        self._active = False
+        self._seg_start = 0
+        self._peak = 0.0
+        self._baseline = np.inf  # lowest full-window envelope while idle since the last segment
+        self._seg_baseline = np.inf
+
+    def _idle(self, r: np.ndarray, lo: int, hi: int, t0: int) -> None:
+        lo = max(lo, self.window - 1 - t0)
+        if hi > lo:
+            self._baseline = min(self._baseline, float(r[lo:hi].min()))
+
+    def _close(self, stop: int) -> SegmentEvent:
+        seg = Segment(self._seg_start, stop, self._peak)
+        b, t = self._seg_baseline, self.threshold_uV
+        reason = ""
+        if stop - seg.start < self.min_samples:
+            reason = f"shorter than min_duration_s: {stop - seg.start} < {self.min_samples} samples"
+        elif np.isfinite(b) and t - b > self.wave_ratio * (seg.peak - b):
+            reason = (
+                f"fails the wave criterion: peak {seg.peak:.1f} µV does not rise enough above baseline "
+                f"{b:.1f} µV for threshold {t:.1f} µV (wave_ratio {self.wave_ratio})"
+            )
+        self._active = False
+        self._baseline = np.inf
+        if reason:
+            logger.debug("segment %s rejected: %s", seg, reason)
+            return SegmentEvent("rejected", seg, reason)
+        return SegmentEvent("segment", seg)
+
+    def update(self, chunk_uV: npt.ArrayLike) -> list[SegmentEvent]:
+        """Process the next (n, C) samples, µV; return the onsets and closed segments they brought.
+
+        Raises:
+            InvalidInputError: wrong shape, a channel count that differs from the first chunk's, a
+                non-finite sample (named by sample and channel) or an implausible amplitude.
+        """
+        x = _as_emg(chunk_uV, "chunk_uV", self._n_seen)
+        if self._n_channels is None:
+            self._n_channels = x.shape[1]
+        elif x.shape[1] != self._n_channels:
+            raise InvalidInputError(f"chunk has {x.shape[1]} channels; this stream has {self._n_channels}")
+        n, t0 = x.shape[0], self._n_seen
+        if n == 0:
+            return []
+        r = self._power.rms(_sum_channels(x), t0)
+        above = r > self.threshold_uV
+        change = np.empty(n, dtype=np.bool_)
+        change[0] = self._run_above is None or bool(above[0]) != self._run_above
+        np.not_equal(above[1:], above[:-1], out=change[1:])
+        index = np.arange(t0, t0 + n)
+        run_start = np.maximum.accumulate(np.where(change, index, self._run_start))
+        confirmed = np.flatnonzero(index - run_start + 1 == self.hold)
+        events: list[SegmentEvent] = []
+        pos = 0  # first sample of this chunk not yet folded into the peak or the baseline
+        for p in confirmed:
+            if above[p] and not self._active:
+                self._idle(r, pos, p, t0)
+                self._active, self._seg_start = True, int(run_start[p])
+                self._peak, self._seg_baseline = float(r[p]), self._baseline
+                events.append(SegmentEvent("onset", Segment(self._seg_start, t0 + int(p) + 1, self._peak)))
+                pos = int(p) + 1
+            elif not above[p] and self._active:
+                if p > pos:
+                    self._peak = max(self._peak, float(r[pos:p].max()))
+                events.append(self._close(max(int(run_start[p]) - self.window + 1, self._seg_start + 1)))
+                pos = int(p)
+        if self._active:
+            if pos < n:
+                self._peak = max(self._peak, float(r[pos:].max()))
+        else:
+            self._idle(r, pos, n, t0)
+        self._run_above, self._run_start = bool(above[-1]), int(run_start[-1])
+        self._n_seen += n
+        return events
+
+    def finish(self) -> list[SegmentEvent]:
+        """End the stream: close an open segment (at the start of a pending sub-threshold run, or at
+        the last sample) and reset, ready for a new stream."""
+        events = []
+        if self._active:
+            if self._run_above is False:
+                stop = max(self._run_start - self.window + 1, self._seg_start + 1)
+            else:
+                stop = self._n_seen
+            events.append(self._close(stop))
+        self.reset()
+        return events
+
+
+def segment(
+    emg_uV: npt.ArrayLike,
+    fs: float,
+    *,
+    threshold_uV: float | None = None,
+    calibration_s: float = CALIBRATION_S,
+    window_s: float = 0.05,
+    hold_s: float = 0.0125,
+    min_duration_s: float = 0.1,
+    wave_ratio: float = 0.5,
+) -> list[Segment]:
+    """Segments of a whole recording, by the same :class:`Segmenter` that serves streams.
+
+    Args:
+        emg_uV: (n, C) sEMG, µV.
+        fs: sampling rate, Hz.
+        threshold_uV: threshold T, µV; by default :func:`calibrate_threshold` on the first
+            ``calibration_s`` seconds, which must then be rest.
+        window_s, hold_s, min_duration_s, wave_ratio: as in :class:`Segmenter`.
+
+    Returns:
+        The accepted segments in time order; ``[]`` for a recording without motion.
+    """
+    x = _as_emg(emg_uV)
+    if threshold_uV is None:
+        threshold_uV = calibrate_threshold(x, fs, duration_s=calibration_s)
+    segmenter = Segmenter(
+        fs,
+        threshold_uV,
+        window_s=window_s,
+        hold_s=hold_s,
+        min_duration_s=min_duration_s,
+        wave_ratio=wave_ratio,
+    )
+    events = segmenter.update(x) + segmenter.finish()
+    return [e.segment for e in events if e.kind == "segment"]

@@ -5,6 +5,16 @@ the simulator, so it serves real recordings on machines without MuJoCo.
 """
 
 from him._version import __version__
+from him.classify import (
+    CLASSIFIER_NAMES,
+    ADAGClassifier,
+    DAGClassifier,
+    FuzzyCMeansClassifier,
+    make_classifier,
+    make_knn,
+    make_ovo,
+    make_ovr,
+)
 from him.errors import (
     DataFormatError,
     HimError,
@@ -18,6 +28,7 @@ from him.motions import FINGERS, MOTION_NAMES, MOTIONS, REST_LABEL, Motion, get_
 
 __all__ = [
     "CANONICAL_JOINTS",
+    "CLASSIFIER_NAMES",
     "FINGERS",
     "JOINT_RANGES",
     "MOTIONS",
@@ -25,7 +36,10 @@ __all__ = [
     "PALM_SITE",
     "REST_LABEL",
     "TIP_SITES",
+    "ADAGClassifier",
+    "DAGClassifier",
     "DataFormatError",
+    "FuzzyCMeansClassifier",
     "HimError",
     "InvalidInputError",
     "ModelCompatibilityError",
@@ -34,4 +48,8 @@ __all__ = [
     "SimulationError",
     "__version__",
     "get_motion",
+    "make_classifier",
+    "make_knn",
+    "make_ovo",
+    "make_ovr",
 ]

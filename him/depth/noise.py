@@ -1,0 +1,374 @@
+"""Kinect v1 depth sensor model: ideal metric depth (as MuJoCo renders it) → what the sensor reports.
+
+The model, applied to an ideal depth image ``z`` (metres along the optical axis):
+
+1. **Projector shadow** (:mod:`him.depth.shadow`): no reading where the projector, a baseline
+   ``b = 7.5 cm`` beside the camera, cannot light the point.
+2. **Working range and incidence**: no reading outside ``[z_min, z_max]`` (0.4–4 m), where nothing was
+   hit, or where the angle θ between camera ray and surface normal (:mod:`him.depth.incidence`)
+   exceeds ``max_incidence_deg`` (80°).
+3. **Axial noise and disparity quantisation**: the sensor measures disparity ``d = f·b/z`` in steps of
+   1/8 px and reports ``f·b/d``, so its depth step is ``Δ ≈ z²/(8 f b)`` (2.9 mm at 1 m, 26 mm at
+   3 m). Nguyen, Izadi & Lovell (2012, "Modeling Kinect sensor noise for improved 3D reconstruction
+   and tracking") measured, on such quantised readings, ``σz(z, θ) = 0.0012 + 0.0019 (z − 0.4)² +
+   0.0001/√z · θ²/(π/2 − θ)²`` m. Their fit gives the angle term only above 60°; it is applied at
+   every angle here so that σz is continuous (below 60° it is at most 0.4 mm/√z). Gaussian noise of
+   variance ``max(σz² − Δ²/12, 0)`` (in the disparity domain) is added before quantisation, so the
+   total spread of the readings matches σz (Sheppard's correction; the added noise is ≥ 0.44 Δ in
+   0.4–4 m, where that correction holds).
+4. **Lateral noise**: each output pixel reads the quantised depth at a position jittered by a Gaussian
+   of ``lateral_sigma_px`` (0.8 px, Nguyen et al.'s value below 60°) per axis, rounded to the nearest
+   pixel; this frays depth and shadow edges as on a real Kinect. Image borders replicate.
+
+Output: (H, W) uint16 millimetres, 0 = no reading (the Kinect/OpenNI convention).
+
+Input policy: float depth only (an integer array is most likely millimetres already); NaN, ±inf,
+values ≤ 0 and, when ``far`` is given, values ≥ ``far·(1 − 1e-3)`` (MuJoCo's far plane) are *no hit*.
+
+Speed: Gaussian deviates are drawn by inverse-CDF lookup of 16-bit uniform draws (variance scaled to
+exactly 1, tails truncated at ±4.3σ), and lateral offsets from a 16-bit table of the rounded 2-D
+Gaussian; both take their bits from ``rng.bit_generator``, several times faster than
+``rng.standard_normal``. The arithmetic runs in float32 over bands of rows small enough to stay in
+cache. :class:`KinectDepthSimulator` keeps its buffers between frames (one instance per thread).
+
+Crops: pass the crop with ``intrinsics.cropped(origin, size)``. Everything is exact on a crop except
+the projector shadow: an occluder outside the crop's edge facing the projector is not seen. Bands of
+full rows are exact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import numpy.typing as npt
+from scipy.special import ndtr, ndtri
+
+from him._validation import check_positive
+from him.depth.camera import CameraIntrinsics
+from him.depth.incidence import IncidenceWorkspace
+from him.depth.shadow import ProjectorSide, check_projector_side, shadow_from_disparity
+from him.errors import InvalidInputError
+
+__all__ = [
+    "KINECT_V1_PARAMS",
+    "KinectDepthSimulator",
+    "KinectV1Params",
+    "depth_step",
+    "quantize_depth",
+    "sigma_z",
+    "simulate_kinect_depth",
+]
+
+_FAR_TOLERANCE = 1e-3
+_N_LUT = 65536
+
+
+@dataclass(frozen=True)
+class KinectV1Params:
+    """Parameters of the Kinect v1 depth sensor model; the defaults describe the Kinect v1.
+
+    Attributes:
+        baseline_m: projector–camera baseline, metres (7.5 cm).
+        disparity_step_px: disparity resolution, pixels (1/8 px sub-pixel steps).
+        sigma_base_m, sigma_quad_m, sigma_z0_m: Nguyen et al.'s axial term
+            ``sigma_base_m + sigma_quad_m (z − sigma_z0_m)²`` (m, m/m², m).
+        sigma_angle_m: coefficient of their angle term ``sigma_angle_m/√z · θ²/(π/2 − θ)²`` (m·√m).
+        lateral_sigma_px: lateral noise, pixels per axis (0 disables it; at most 5).
+        z_min_m, z_max_m: working range, metres (readings up to 65.535 m fit uint16 mm).
+        max_incidence_deg: no reading above this angle between camera ray and normal, in (0, 90).
+        projector_side: ``"right"`` (+x, the Kinect v1: shadows left of objects) or ``"left"``.
+    """
+
+    baseline_m: float = 0.075
+    disparity_step_px: float = 1 / 8
+    sigma_base_m: float = 0.0012
+    sigma_quad_m: float = 0.0019
+    sigma_z0_m: float = 0.4
+    sigma_angle_m: float = 0.0001
+    lateral_sigma_px: float = 0.8
+    z_min_m: float = 0.4
+    z_max_m: float = 4.0
+    max_incidence_deg: float = 80.0
+    projector_side: ProjectorSide = "right"
+
+    def __post_init__(self) -> None:
+        for name in ("baseline_m", "disparity_step_px", "z_min_m", "z_max_m"):
+            check_positive(getattr(self, name), name)
+        for name in ("sigma_base_m", "sigma_quad_m", "sigma_z0_m", "sigma_angle_m", "lateral_sigma_px"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise InvalidInputError(f"{name} must be a finite number ≥ 0, got {v!r}")
+        if self.lateral_sigma_px > 5:
+            raise InvalidInputError(f"lateral_sigma_px must be ≤ 5 px, got {self.lateral_sigma_px!r}")
+        if not self.z_min_m < self.z_max_m <= 65.535:
+            raise InvalidInputError(
+                f"need z_min_m < z_max_m ≤ 65.535 m, got z_min_m={self.z_min_m!r}, z_max_m={self.z_max_m!r}"
+            )
+        a = self.max_incidence_deg
+        if not (isinstance(a, (int, float)) and 0 < a < 90):
+            raise InvalidInputError(f"max_incidence_deg must be in (0, 90), got {a!r}")
+        check_projector_side(self.projector_side)
+
+
+KINECT_V1_PARAMS = KinectV1Params()
+"""The Kinect v1 (b = 7.5 cm, 1/8 px disparity, Nguyen et al.'s σz, 0.8 px lateral, 0.4–4 m, 80°)."""
+
+
+def sigma_z(
+    z_m: npt.ArrayLike, theta_rad: npt.ArrayLike = 0.0, params: KinectV1Params = KINECT_V1_PARAMS
+) -> np.ndarray:
+    """Nguyen et al.'s axial standard deviation σz(z, θ) in metres (float64, broadcast shape)."""
+    z = np.asarray(z_m, dtype=np.float64)
+    t = np.asarray(theta_rad, dtype=np.float64)
+    with np.errstate(divide="ignore"):
+        angle = params.sigma_angle_m / np.sqrt(z) * t**2 / (np.pi / 2 - t) ** 2
+    return params.sigma_base_m + params.sigma_quad_m * (z - params.sigma_z0_m) ** 2 + angle
+
+
+def depth_step(z_m: npt.ArrayLike, focal_px: float, params: KinectV1Params = KINECT_V1_PARAMS) -> np.ndarray:
+    """Local depth quantisation step ``Δ = z² · step / (f · b)`` in metres (z²/(8 f b) for the Kinect)."""
+    z = np.asarray(z_m, dtype=np.float64)
+    return z**2 * params.disparity_step_px / (check_positive(focal_px, "focal_px") * params.baseline_m)
+
+
+def quantize_depth(
+    z_m: npt.ArrayLike, focal_px: float, params: KinectV1Params = KINECT_V1_PARAMS
+) -> np.ndarray:
+    """Depth rounded on the disparity grid: ``f·b / (round(f·b / (z · step)) · step)``, metres, float64."""
+    z = np.asarray(z_m, dtype=np.float64)
+    fb = check_positive(focal_px, "focal_px") * params.baseline_m
+    with np.errstate(divide="ignore"):
+        return fb / (np.rint(fb / (z * params.disparity_step_px)) * params.disparity_step_px)
+
+
+@lru_cache(maxsize=1)
+def _gauss_lut() -> np.ndarray:
+    g = ndtri((np.arange(_N_LUT) + 0.5) / _N_LUT)
+    g /= np.sqrt(np.mean(g**2))
+    g = g.astype(np.float32)
+    g.flags.writeable = False
+    return g
+
+
+@lru_cache(maxsize=8)
+def _lateral_offsets(sigma_px: float) -> tuple[np.ndarray, np.ndarray]:
+    """The rounded 2-D Gaussian as 65536 equiprobable ``(dv, du)`` cells (largest-remainder rounding)."""
+    r = math.ceil(5 * sigma_px + 0.5)
+    k = np.arange(-r, r + 1)
+    p1 = ndtr((k + 0.5) / sigma_px) - ndtr((k - 0.5) / sigma_px)
+    p = np.outer(p1, p1).ravel()
+    p /= p.sum()
+    counts = np.floor(p * _N_LUT).astype(np.int64)
+    rest = _N_LUT - counts.sum()
+    counts[np.argsort(counts - p * _N_LUT)[:rest]] += 1
+    dv, du = np.meshgrid(k, k, indexing="ij")
+    return np.repeat(dv.ravel(), counts), np.repeat(du.ravel(), counts)
+
+
+class KinectDepthSimulator:
+    """The sensor model for one camera, with its buffers kept between frames (not thread-safe).
+
+    Args:
+        intrinsics: camera of the images that will be passed (a crop's intrinsics for crops).
+        params: sensor parameters.
+        band_rows: rows processed together; by default bands of about 40 000 pixels, which keep the
+            work buffers in cache.
+
+    Call with ``(depth_m, rng, far=None)``; see :func:`simulate_kinect_depth`.
+    """
+
+    def __init__(
+        self,
+        intrinsics: CameraIntrinsics,
+        params: KinectV1Params = KINECT_V1_PARAMS,
+        band_rows: int | None = None,
+    ) -> None:
+        if not isinstance(intrinsics, CameraIntrinsics):
+            raise InvalidInputError(f"intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}")
+        if not isinstance(params, KinectV1Params):
+            raise InvalidInputError(f"params must be a KinectV1Params, got {type(params).__name__}")
+        if band_rows is not None and (int(band_rows) != band_rows or band_rows < 1):
+            raise InvalidInputError(f"band_rows must be a positive integer, got {band_rows!r}")
+        h, w = intrinsics.shape
+        band_rows = max(2, 40_000 // w) if band_rows is None else band_rows
+        if min(h, w) < 2:
+            raise InvalidInputError(f"the image must be at least 2 × 2 pixels, got {h} × {w}")
+        self.intrinsics, self.params = intrinsics, params
+        s, fb = params.disparity_step_px, intrinsics.fx * params.baseline_m
+        self._k_disp = np.float32(fb / s)  # disparity in steps = k_disp / z
+        self._k_mm = np.float32(1000 * fb / s)  # millimetres = k_mm / disparity in steps
+        self._k_m = np.float32(fb / s)
+        self._sig_scale = np.float32(s / fb)  # σ in steps = σz · (disparity in steps)² · s / (f b)
+        self._dq_min = np.float32(1000 * fb / s / 65535)  # below: the reading overflows uint16
+        self._cos2_min = np.float32(math.cos(math.radians(params.max_incidence_deg)) ** 2)
+        self._cols = (np.arange(w) / s).astype(np.float32)
+        self._rows = rows = min(int(band_rows), h)
+        self._inc = IncidenceWorkspace(intrinsics, rows)
+        self._z = np.empty((h, w), np.float32)
+        self._disp = np.empty((h, w), np.float32)
+        self._hit = np.empty((h, w), bool)
+        self._f = [np.empty((rows, w), np.float32) for _ in range(4)]
+        self._i = [np.empty((rows, w), np.int32) for _ in range(2)]
+        self._b = [np.empty((rows, w), bool) for _ in range(2)]
+        self._gauss = _gauss_lut()
+        r = 0
+        if params.lateral_sigma_px > 0:
+            dv, du = _lateral_offsets(float(params.lateral_sigma_px))
+            r = int(max(np.abs(dv).max(), np.abs(du).max()))
+            wp = w + 2 * r
+            self._lateral = (dv * wp + du).astype(np.intp)
+            v, u = np.indices((h, w))
+            self._base = ((v + r) * wp + (u + r)).astype(np.intp).ravel()
+            self._idx = np.empty(h * w, np.intp)
+        self._r = r
+        self._pads = {np.uint16: np.zeros((h + 2 * r, w + 2 * r), np.uint16)}
+
+    def __call__(
+        self, depth_m: npt.ArrayLike, rng: np.random.Generator, far: float | None = None
+    ) -> np.ndarray:
+        """One frame: (H, W) float metres → (H, W) uint16 millimetres, 0 = no reading."""
+        return self._frame(depth_m, rng, far, np.uint16)
+
+    def measure_m(
+        self, depth_m: npt.ArrayLike, rng: np.random.Generator, far: float | None = None
+    ) -> np.ndarray:
+        """As a call, but (H, W) float32 metres on the disparity grid, before the rounding to 1 mm.
+
+        The same seed gives the same frame as a call, up to that rounding (0 = no reading).
+        """
+        return self._frame(depth_m, rng, far, np.float32)
+
+    def _frame(
+        self, depth_m: npt.ArrayLike, rng: np.random.Generator, far: float | None, dtype: type
+    ) -> np.ndarray:
+        if not isinstance(rng, np.random.Generator):
+            raise InvalidInputError(
+                "rng must be a numpy.random.Generator (np.random.default_rng(seed)), "
+                f"got {type(rng).__name__}"
+            )
+        far_eff = np.inf if far is None else check_positive(far, "far") * (1 - _FAR_TOLERANCE)
+        z_in = np.asarray(depth_m)
+        h, w = self.intrinsics.shape
+        if z_in.shape != (h, w):
+            raise InvalidInputError(
+                f"depth_m has shape {z_in.shape}, the intrinsics expect {(h, w)} (height, width)"
+            )
+        if z_in.dtype.kind != "f":
+            raise InvalidInputError(f"depth_m must be a float array in metres, got dtype {z_in.dtype}")
+        if z_in.dtype == np.float32 and z_in.flags.c_contiguous:
+            z = z_in
+        else:
+            z = self._z
+            np.copyto(z, z_in, casting="same_kind")
+        n = h * w
+        n_bits = 2 * n if self._r else n
+        bits = rng.bit_generator.random_raw((n_bits + 3) // 4).view(np.uint16)
+        p = self.params
+        z_hi = min(p.z_max_m, far_eff)
+        if dtype not in self._pads:
+            self._pads[dtype] = np.zeros(self._pads[np.uint16].shape, dtype)
+        pad = self._pads[dtype]
+        interior = pad[self._r : self._r + h, self._r : self._r + w]
+        with np.errstate(all="ignore"):
+            disp, hit = self._disp, self._hit
+            np.divide(self._k_disp, z, out=disp)
+            np.greater(z, 0, out=hit)
+            hit &= z < far_eff
+            np.logical_not(hit, out=hit)
+            np.copyto(disp, 0, where=hit)
+            for r0 in range(0, h, self._rows):
+                r1 = min(r0 + self._rows, h)
+                self._band(z, r0, r1, bits[r0 * w : r1 * w], z_hi, interior[r0:r1])
+        out = np.empty((h, w), dtype)
+        if not self._r:
+            out[...] = interior
+            return out
+        r = self._r
+        pad[:r, r : r + w] = pad[r, r : r + w]
+        pad[r + h :, r : r + w] = pad[r + h - 1, r : r + w]
+        pad[:, :r] = pad[:, r : r + 1]
+        pad[:, r + w :] = pad[:, r + w - 1 : r + w]
+        np.take(self._lateral, bits[n : 2 * n], out=self._idx, mode="clip")
+        self._idx += self._base
+        np.take(pad.reshape(-1), self._idx, out=out.reshape(-1), mode="clip")
+        return out
+
+    def _band(self, z: np.ndarray, r0: int, r1: int, bits: np.ndarray, z_hi: float, out: np.ndarray) -> None:
+        """Rows ``r0:r1``: validity, noise and quantisation into ``out`` (uint16 mm or float32 m)."""
+        p, n = self.params, r1 - r0
+        zb, db = z[r0:r1], self._disp[r0:r1]
+        f1, f2, f3, f4 = (f[:n] for f in self._f)
+        valid, tmp = (b[:n] for b in self._b)
+        np.greater_equal(zb, p.z_min_m, out=valid)
+        np.less_equal(zb, z_hi, out=tmp)
+        valid &= tmp
+        shadow_from_disparity(db, self._cols, p.projector_side, f1, self._i[0][:n], self._i[1][:n], tmp)
+        np.greater(valid, tmp, out=valid)  # valid and not shadowed
+        d2, cos2 = f3, f2
+        self._inc.cos2(self._disp, r0, r1, d2, cos2)
+        np.greater_equal(cos2, self._cos2_min, out=tmp)
+        valid &= tmp
+        # σz(z, θ) of Nguyen et al., then σ of the added noise in disparity steps.
+        np.sqrt(cos2, out=f1)
+        np.arccos(f1, out=f1)
+        np.subtract(np.float32(np.pi / 2), f1, out=f4)
+        np.divide(f1, f4, out=f1)
+        np.square(f1, out=f1)
+        np.sqrt(zb, out=f4)
+        np.divide(f1, f4, out=f1)
+        f1 *= np.float32(p.sigma_angle_m)
+        np.subtract(zb, np.float32(p.sigma_z0_m), out=f4)
+        np.square(f4, out=f4)
+        f4 *= np.float32(p.sigma_quad_m)
+        f4 += np.float32(p.sigma_base_m)
+        f4 += f1
+        f4 *= d2
+        f4 *= self._sig_scale
+        np.square(f4, out=f4)
+        f4 -= np.float32(1 / 12)  # the quantiser's own variance, in steps²
+        np.maximum(f4, 0, out=f4)
+        np.sqrt(f4, out=f4)
+        np.take(self._gauss, bits, out=f1.reshape(-1), mode="clip")
+        f4 *= f1
+        f4 += db
+        np.rint(f4, out=f4)
+        np.greater_equal(f4, self._dq_min, out=tmp)
+        valid &= tmp
+        mm = out.dtype == np.uint16
+        np.divide(self._k_mm if mm else self._k_m, f4, out=f4 if mm else out)
+        np.logical_not(valid, out=tmp)
+        if mm:
+            np.copyto(f4, 0, where=tmp)
+            np.rint(f4, out=out, casting="unsafe")
+        else:
+            np.copyto(out, 0, where=tmp)
+
+
+def simulate_kinect_depth(
+    depth_m: npt.ArrayLike,
+    intrinsics: CameraIntrinsics,
+    rng: np.random.Generator,
+    params: KinectV1Params = KINECT_V1_PARAMS,
+    far: float | None = None,
+) -> np.ndarray:
+    """What a Kinect v1 reports for an ideal depth image.
+
+    Args:
+        depth_m: (H, W) float, metres along the optical axis; NaN, inf and ≤ 0 are no hit.
+        intrinsics: camera of the image; ``intrinsics.shape`` must equal ``depth_m.shape`` (use
+            ``KINECT_V1.cropped(origin, size)`` for a crop).
+        rng: the only source of randomness; the same seed gives the same frame.
+        params: sensor parameters, :data:`KINECT_V1_PARAMS` by default.
+        far: the renderer's far plane in metres (MuJoCo: ``model.vis.map.zfar * model.stat.extent``);
+            depths within 0.1 % of it are no hit.
+
+    Returns:
+        (H, W) uint16 depth in millimetres, 0 = no reading.
+
+    For a stream of frames, build one :class:`KinectDepthSimulator` and call it: this function builds
+    one per call.
+    """
+    return KinectDepthSimulator(intrinsics, params)(depth_m, rng, far=far)

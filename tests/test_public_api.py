@@ -1,0 +1,43 @@
+"""Every name in every package's ``__all__`` resolves, and him never imports the simulator."""
+
+import importlib
+import pkgutil
+import subprocess
+import sys
+
+import pytest
+
+import him
+import sim_assets
+import teleop
+
+PACKAGES = sorted(
+    {
+        name
+        for pkg in (him, teleop, sim_assets)
+        for name in [pkg.__name__, *(m.name for m in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."))]
+        if importlib.util.find_spec(name).submodule_search_locations is not None
+    }
+)
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_all_names_resolve(package):
+    mod = importlib.import_module(package)
+    names = getattr(mod, "__all__", None)
+    assert names is not None, f"{package} has no __all__"
+    assert len(names) == len(set(names)), f"{package}.__all__ has duplicates"
+    for name in names:
+        assert hasattr(mod, name), f"{package}.__all__ lists {name!r}, which does not resolve"
+
+
+def test_him_does_not_import_the_simulator():
+    code = (
+        "import sys, him, him.cli, pkgutil, importlib\n"
+        "for m in pkgutil.walk_packages(him.__path__, 'him.'):\n"
+        "    importlib.import_module(m.name)\n"
+        "bad = [m for m in ('mujoco', 'mink', 'gymnasium', 'teleop') if m in sys.modules]\n"
+        "print(','.join(bad))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "", f"him imported {out.stdout.strip()}"

@@ -1,0 +1,340 @@
+"""Fingertip inverse kinematics with mink: fingertip positions relative to the palm.
+
+:class:`FingertipIK` solves differential IK on any MuJoCo hand that has fingertip sites and a palm
+body: one ``mink.RelativeFrameTask`` per fingertip site with respect to the palm frame (position only),
+a light ``mink.PostureTask`` towards the rest posture that settles the redundant joints, joint-range
+limits (``mink.ConfigurationLimit``) and joint-speed limits (``mink.VelocityLimit``), solved as a
+quadratic program by ``daqp``.
+
+Targets are palm-frame positions (metres), so the palm may move in the world. A position-only target
+is written into mink's SE(3) task with the fingertip's *current* orientation relative to the palm; the
+task error is then exactly the position error (rotated into the fingertip frame) and the orientation
+rows, which carry zero cost, never distort it.
+
+:meth:`FingertipIK.step` is one control tick (solve + integrate over ``dt``: the 100 Hz real-time use);
+:meth:`FingertipIK.solve` iterates ticks to convergence. Neither returns NaN: a failed QP or a
+non-finite velocity keeps the previous ``q`` and is reported as not converged, with a logged warning.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from typing import NamedTuple
+
+import mink
+import mujoco
+import numpy as np
+import numpy.typing as npt
+import qpsolvers
+
+from him._validation import check_positive, format_choices
+from him.errors import InvalidInputError
+from him.joints import TIP_SITES
+
+__all__ = ["FingertipIK", "IKResult"]
+
+logger = logging.getLogger(__name__)
+
+_LIMITED_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+
+
+class IKResult(NamedTuple):
+    """Outcome of one IK step or solve.
+
+    Attributes:
+        q: (nq,) float64, the configuration after the step(s), ``model.qpos`` layout (radians).
+        error: (n_tips,) float64, metres: distance of each fingertip from its target after the step(s);
+            0 for a tip that had no target.
+        iterations: number of QP steps taken.
+        converged: every targeted tip is within ``tol`` of its target (and no QP step failed).
+    """
+
+    q: np.ndarray
+    error: np.ndarray
+    iterations: int
+    converged: bool
+
+    @property
+    def max_error(self) -> float:
+        """Largest fingertip error in metres."""
+        return float(self.error.max(initial=0.0))
+
+
+def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
+    return [mujoco.mj_id2name(model, obj, i) or f"#{i}" for i in range(count)]
+
+
+class FingertipIK:
+    """Differential IK that places fingertip sites at palm-frame positions.
+
+    Args:
+        model: any MuJoCo hand model (``HandModel.model`` or ``mujoco.MjModel.from_xml_path(...)``).
+        tip_sites: names of the fingertip sites to control; targets are given in this order.
+        root: name of the palm body whose frame the targets are expressed in.
+        dt: control period in seconds (one :meth:`step` integrates the velocity over ``dt``).
+        position_cost: weight of the fingertip tasks per metre.
+        posture_cost: weight of the rest-posture task per radian; small, so that it only settles the
+            redundant directions (a ratio 1e-3 to ``position_cost`` biases tips by ~0.02 mm).
+        velocity_limit: joint-speed limit in rad/s (m/s for slide joints) applied to every 1-dof joint;
+            ``None`` disables it. It bounds each step (a trust region far from the target).
+        lm_damping: Levenberg–Marquardt damping of the fingertip tasks (acts on infeasible targets).
+        solver: a QP solver name known to qpsolvers (``"daqp"``).
+        max_iters: default iteration budget of :meth:`solve`.
+        tol: default convergence tolerance in metres per fingertip.
+        rest_q: (nq,) posture of the posture task and of :meth:`reset` without argument; default the
+            keyframe ``"rest"`` if the model has one, else ``model.qpos0`` clipped to the joint ranges.
+
+    Raises:
+        InvalidInputError: unknown site, body or solver (the message lists the valid ones), or a
+            non-positive ``dt``, cost, limit, ``max_iters`` or ``tol``.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        tip_sites: Sequence[str] = TIP_SITES,
+        root: str = "hand_root",
+        *,
+        dt: float = 0.01,
+        position_cost: float = 1.0,
+        posture_cost: float = 1e-3,
+        velocity_limit: float | None = 10.0,
+        lm_damping: float = 1.0,
+        solver: str = "daqp",
+        max_iters: int = 200,
+        tol: float = 1e-4,
+        rest_q: npt.ArrayLike | None = None,
+    ) -> None:
+        self.model = model
+        self.tip_sites = tuple(tip_sites)
+        if not self.tip_sites:
+            raise InvalidInputError("tip_sites is empty; give at least one fingertip site name")
+        sites = _names(model, mujoco.mjtObj.mjOBJ_SITE, model.nsite)
+        unknown = [s for s in self.tip_sites if s not in sites]
+        if unknown:
+            raise InvalidInputError(
+                f"unknown tip site(s) {format_choices(unknown)}; the model has sites: {format_choices(sites)}"
+            )
+        if len(set(self.tip_sites)) != len(self.tip_sites):
+            raise InvalidInputError(f"tip_sites has duplicates: {format_choices(self.tip_sites)}")
+        bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)
+        if root not in bodies:
+            raise InvalidInputError(
+                f"unknown root body {root!r}; the model has bodies: {format_choices(bodies)}"
+            )
+        if solver not in qpsolvers.available_solvers:
+            raise InvalidInputError(
+                f"unknown QP solver {solver!r}; available: {format_choices(qpsolvers.available_solvers)}"
+            )
+        self.root = root
+        self.solver = solver
+        self.dt = check_positive(dt, "dt")
+        self.position_cost = check_positive(position_cost, "position_cost")
+        self.posture_cost = check_positive(posture_cost, "posture_cost")
+        self.velocity_limit = (
+            None if velocity_limit is None else check_positive(velocity_limit, "velocity_limit")
+        )
+        if not (np.isfinite(lm_damping) and lm_damping >= 0):
+            raise InvalidInputError(f"lm_damping must be finite and >= 0, got {lm_damping!r}")
+        self.max_iters = int(check_positive(max_iters, "max_iters"))
+        self.tol = check_positive(tol, "tol")
+
+        self._site_ids = np.array([model.site(s).id for s in self.tip_sites])
+        self._root_id = model.body(root).id
+        self.rest_q = self._default_rest() if rest_q is None else self._check_q(rest_q, "rest_q")
+        self.configuration = mink.Configuration(model, self.rest_q)
+        self.tasks = [
+            mink.RelativeFrameTask(
+                s,
+                "site",
+                root,
+                "body",
+                position_cost=self.position_cost,
+                orientation_cost=0.0,
+                lm_damping=lm_damping,
+            )
+            for s in self.tip_sites
+        ]
+        self.posture_task = mink.PostureTask(model, cost=self.posture_cost)
+        self.posture_task.set_target(self.rest_q)
+        self.limits: list[mink.Limit] = [mink.ConfigurationLimit(model)]
+        if self.velocity_limit is not None:
+            joints = [
+                model.joint(j).name for j in range(model.njnt) if int(model.jnt_type[j]) in _LIMITED_TYPES
+            ]
+            self.limits.append(mink.VelocityLimit(model, dict.fromkeys(joints, self.velocity_limit)))
+
+    # -- set-up helpers ----------------------------------------------------------------------------
+    def _default_rest(self) -> np.ndarray:
+        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "rest")
+        if key >= 0:
+            return self.model.key_qpos[key].copy()
+        q = self.model.qpos0.copy()
+        for j in range(self.model.njnt):
+            if self.model.jnt_limited[j] and int(self.model.jnt_type[j]) in _LIMITED_TYPES:
+                a = self.model.jnt_qposadr[j]
+                q[a] = np.clip(q[a], *self.model.jnt_range[j])
+        return q
+
+    def _check_q(self, q: npt.ArrayLike, what: str) -> np.ndarray:
+        a = np.asarray(q, dtype=np.float64)
+        if a.shape != (self.model.nq,):
+            raise InvalidInputError(f"{what} must have shape ({self.model.nq},) (model.nq), got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            i = int(np.flatnonzero(~np.isfinite(a))[0])
+            raise InvalidInputError(f"{what} has {a[i]} at qpos index {i}; values must be finite")
+        return a.copy()
+
+    def _check_targets(
+        self, targets: npt.ArrayLike | Mapping[str, npt.ArrayLike]
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Targets → ((n_tips, 3) palm-frame metres, (n_tips,) bool mask of targeted tips)."""
+        n = len(self.tip_sites)
+        if isinstance(targets, Mapping):
+            unknown = [k for k in targets if k not in self.tip_sites]
+            if unknown:
+                raise InvalidInputError(
+                    f"unknown tip(s) {format_choices(unknown)} in targets; expected some of: "
+                    f"{format_choices(self.tip_sites)}"
+                )
+            if not targets:
+                raise InvalidInputError(f"targets is empty; give some of: {format_choices(self.tip_sites)}")
+            out = np.zeros((n, 3))
+            active = np.zeros(n, dtype=bool)
+            for name, p in targets.items():
+                i = self.tip_sites.index(name)
+                v = np.asarray(p, dtype=np.float64)
+                if v.shape != (3,):
+                    raise InvalidInputError(f"target of {name!r} must have shape (3,), got {v.shape}")
+                out[i], active[i] = v, True
+        else:
+            out = np.asarray(targets, dtype=np.float64)
+            if out.shape != (n, 3):
+                raise InvalidInputError(
+                    f"targets must have shape ({n}, 3) (one palm-frame point per tip of "
+                    f"{format_choices(self.tip_sites)}) or be a dict tip → (3,), got shape {out.shape}"
+                )
+            active = np.ones(n, dtype=bool)
+        if np.isfinite(out).all():
+            return out, active
+        bad = ~np.all(np.isfinite(out), axis=1) & active
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InvalidInputError(
+                f"target of {self.tip_sites[i]!r} is {out[i].tolist()}; targets must be finite"
+            )
+        return out, active
+
+    # -- state -------------------------------------------------------------------------------------
+    @property
+    def q(self) -> np.ndarray:
+        """Current configuration, (nq,) copy."""
+        return self.configuration.data.qpos.copy()
+
+    def reset(self, q: npt.ArrayLike | None = None) -> None:
+        """Set the configuration to ``q`` ((nq,), default the rest posture)."""
+        self.configuration.update(self.rest_q if q is None else self._check_q(q, "q"))
+
+    def set_rest(self, q: npt.ArrayLike) -> None:
+        """Change the posture the posture task pulls towards, (nq,) radians."""
+        self.rest_q = self._check_q(q, "rest_q")
+        self.posture_task.set_target(self.rest_q)
+
+    def tip_positions(self) -> np.ndarray:
+        """Fingertip positions in the palm frame at the current configuration, (n_tips, 3) metres."""
+        d = self.configuration.data
+        r = d.xmat[self._root_id].reshape(3, 3)
+        return (d.site_xpos[self._site_ids] - d.xpos[self._root_id]) @ r
+
+    # -- IK ----------------------------------------------------------------------------------------
+    def _set_targets(self, targets: np.ndarray, active: np.ndarray) -> list[mink.Task]:
+        d = self.configuration.data
+        r_rel = d.xmat[self._root_id].reshape(3, 3).T @ d.site_xmat[self._site_ids].reshape(-1, 3, 3)
+        tasks: list[mink.Task] = []
+        for i in np.flatnonzero(active).tolist():
+            pose = np.empty(7)
+            mujoco.mju_mat2Quat(pose[:4], r_rel[i].ravel())
+            pose[4:] = targets[i]
+            task = self.tasks[i]
+            task.transform_target_to_root = mink.SE3(wxyz_xyz=pose)  # fresh array: no copy needed
+            tasks.append(task)
+        tasks.append(self.posture_task)
+        return tasks
+
+    def _errors(self, targets: np.ndarray, active: np.ndarray) -> np.ndarray:
+        return np.where(active, np.linalg.norm(self.tip_positions() - targets, axis=1), 0.0)
+
+    def _tick(self, targets: np.ndarray, active: np.ndarray) -> bool:
+        """One solve + integrate; False (q unchanged) if the QP failed or its velocity was not finite."""
+        tasks = self._set_targets(targets, active)
+        try:
+            v = mink.solve_ik(self.configuration, tasks, self.dt, self.solver, limits=self.limits)
+        except mink.NoSolutionFound:
+            logger.warning("IK: the QP solver %r found no solution; keeping the previous q", self.solver)
+            return False
+        if not np.all(np.isfinite(v)):
+            logger.warning("IK: the QP returned a non-finite velocity; keeping the previous q")
+            return False
+        self.configuration.integrate_inplace(v, self.dt)
+        return True
+
+    def step(self, targets: npt.ArrayLike | Mapping[str, npt.ArrayLike]) -> IKResult:
+        """One control tick: solve the QP at the current ``q`` and integrate the velocity over ``dt``.
+
+        Args:
+            targets: (n_tips, 3) palm-frame positions in metres, in ``tip_sites`` order, or a dict
+                tip site → (3,) for a subset (the other tips are then left to the posture task).
+
+        Returns:
+            :class:`IKResult` with ``iterations = 1`` (0 if the QP failed).
+
+        Raises:
+            InvalidInputError: wrong shape, unknown tip name, or a non-finite target (named).
+        """
+        tgt, active = self._check_targets(targets)
+        ok = self._tick(tgt, active)
+        err = self._errors(tgt, active)
+        return IKResult(self.q, err, int(ok), ok and bool(np.all(err <= self.tol)))
+
+    def solve(
+        self,
+        targets: npt.ArrayLike | Mapping[str, npt.ArrayLike],
+        q0: npt.ArrayLike | None = None,
+        *,
+        max_iters: int | None = None,
+        tol: float | None = None,
+    ) -> IKResult:
+        """Iterate control ticks from ``q0`` (default: the current ``q``) until every tip is within ``tol``.
+
+        Stops early when the largest error has stopped improving (1 µm over 20 ticks), e.g. for an
+        unreachable target, which is then tracked as closely as the limits allow and reported with
+        ``converged = False``.
+
+        Args:
+            targets: as in :meth:`step`.
+            q0: (nq,) start configuration.
+            max_iters: iteration budget (default the constructor's).
+            tol: tolerance in metres per tip (default the constructor's).
+
+        Raises:
+            InvalidInputError: as in :meth:`step`, or a bad ``q0``, ``max_iters`` or ``tol``.
+        """
+        tgt, active = self._check_targets(targets)
+        n_max = self.max_iters if max_iters is None else int(check_positive(max_iters, "max_iters"))
+        tol_ = self.tol if tol is None else check_positive(tol, "tol")
+        if q0 is not None:
+            self.reset(q0)
+        err = self._errors(tgt, active)
+        history = [float(err.max())]
+        it, ok = 0, True
+        while it < n_max and history[-1] > tol_:
+            ok = self._tick(tgt, active)
+            if not ok:
+                break
+            it += 1
+            err = self._errors(tgt, active)
+            history.append(float(err.max()))
+            if it >= 20 and history[-21] - history[-1] < 1e-6:
+                break
+        return IKResult(self.q, err, it, ok and bool(np.all(err <= tol_)))

@@ -74,7 +74,7 @@ def write_snapshot(path: str | os.PathLike[str], **kwargs: object) -> Path:
             ax.set_xticks([])
             ax.set_yticks([])
     for ax, title in zip(
-        axes[0], ("Kinect colour 640×480", "noisy depth (0.5–2.5 m)", "200×200 crop (hand depth)"), strict=True
+        axes[0], ("Kinect colour 640×480", "noisy depth (0.5–2.5 m)", "200×200 crop (hand)"), strict=True
     ):
         ax.set_title(title, fontsize=10)
     fig.tight_layout()

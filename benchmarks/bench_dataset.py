@@ -1,6 +1,6 @@
 """Data-set generation: wall time and size on disk per preset, and the speed-up of 2 workers over 1.
 
-    python benchmarks/bench_dataset.py            # mini with 1 and 2 workers, then paper with 2
+    python benchmarks/bench_dataset.py            # mini and paper, each with 1 and 2 workers
     python benchmarks/bench_dataset.py --quick    # mini only
 
 Targets: ``mini`` ≤ 20 s and ≤ 20 MB, ``paper`` ≤ 3 min and ≤ 1.5 GB on 2 cores.
@@ -47,7 +47,9 @@ def main() -> None:
             f"{'PASS' if w2 <= 20 and size <= 20 else 'MISS'})"
         )
         if not args.quick:
+            wp1, _ = _run("paper", 1, root)
             wp, sp = _run("paper", 2, root)
+            print(f"paper: speed-up with 2 workers vs 1: {wp1 / wp:.2f}x")
             print(
                 f"paper: wall {wp:.1f} s, size {sp / 1e3:.2f} GB (target <= 180 s, <= 1.5 GB: "
                 f"{'PASS' if wp <= 180 and sp <= 1500 else 'MISS'})"

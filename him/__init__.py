@@ -23,8 +23,12 @@ from him.errors import (
     NotFittedYetError,
     SimulationError,
 )
+from him.experiment import ExperimentConfig, run_experiment
+from him.features_pipeline import TrialData, trials_from_recording
 from him.joints import CANONICAL_JOINTS, JOINT_RANGES, PALM_SITE, TIP_SITES
 from him.motions import FINGERS, MOTION_NAMES, MOTIONS, REST_LABEL, Motion, get_motion
+from him.recognizer import Recognizer
+from him.report import write_report
 
 __all__ = [
     "CANONICAL_JOINTS",
@@ -39,17 +43,23 @@ __all__ = [
     "ADAGClassifier",
     "DAGClassifier",
     "DataFormatError",
+    "ExperimentConfig",
     "FuzzyCMeansClassifier",
     "HimError",
     "InvalidInputError",
     "ModelCompatibilityError",
     "Motion",
     "NotFittedYetError",
+    "Recognizer",
     "SimulationError",
+    "TrialData",
     "__version__",
     "get_motion",
     "make_classifier",
     "make_knn",
     "make_ovo",
     "make_ovr",
+    "run_experiment",
+    "trials_from_recording",
+    "write_report",
 ]

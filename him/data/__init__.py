@@ -21,16 +21,14 @@ from him.data.dataset import (
     recording_filename,
     write_manifest,
 )
-from him.data.hdf5 import (
-    COMPRESSIONS,
+from him.data.hdf5 import COMPRESSIONS, atomic_file, write_recording
+from him.data.hdf5_read import (
     FORMAT_NAME,
     FORMAT_VERSION,
     FrameBatch,
-    atomic_file,
     is_recording_file,
     read_frames,
     read_recording,
-    write_recording,
 )
 from him.data.real import (
     ASL_LETTERS,

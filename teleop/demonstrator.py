@@ -28,11 +28,19 @@ from him.motions import REST_LABEL, get_motion
 from teleop.hand import HAND_LENGTH_RANGE, HandModel
 from teleop.ik import FingertipIK
 from teleop.kinect import KinectCamera
-from teleop.primitives import Primitive, hand_anchors, make_primitive, sample
+from teleop.primitives import AMPLITUDE_RANGE, SPEED_RANGE, Primitive, hand_anchors, make_primitive, sample
 from teleop.protocol import Protocol, TrialPlan
 from teleop.scene import park_objects, place_object
 
-__all__ = ["SKIN_TONES", "SessionPlan", "TrialMotion", "perform", "plan_session", "simulate_session"]
+__all__ = [
+    "SKIN_TONES",
+    "SessionPlan",
+    "TrialMotion",
+    "perform",
+    "plan_session",
+    "simulate_session",
+    "wrist_pose",
+]
 
 log = logging.getLogger(__name__)
 
@@ -48,11 +56,17 @@ with a BT.601 Cr (Eq. 16) inside the paper's skin range under the scene's lights
 
 
 class SessionPlan(NamedTuple):
-    """What one subject brings and does, drawn from the protocol and the seed."""
+    """What one subject brings and does, drawn from the protocol and the seed.
+
+    ``trials`` carry each repetition's amplitude, speed and wrist pose (the subject's own way of
+    holding the hand plus a small per-trial change; offsets from the scene's hand pose).
+    """
 
     subject_id: int
     hand_length: float
     skin_rgb: tuple[float, float, float]
+    amplitude_bias: float
+    speed_bias: float
     trials: tuple[TrialPlan, ...]
 
 
@@ -82,12 +96,33 @@ def plan_session(protocol: Protocol, subject_id: int, seed: int) -> SessionPlan:
     i = min(int(x), len(SKIN_TONES) - 2)
     w = x - i
     skin = tuple(float((1 - w) * a + w * b) for a, b in zip(SKIN_TONES[i], SKIN_TONES[i + 1], strict=True))
+
+    def normal(sd: float, n: int | None = None) -> np.ndarray:
+        return sd * np.clip(rng.standard_normal(n), -2.5, 2.5)
+
+    amp_bias, speed_bias = (float(v) for v in normal(protocol.style_sd, 2))
+    wrist_pos = normal(protocol.wrist_pos_sd_m, 3)
+    wrist_rpy = normal(np.deg2rad(protocol.wrist_rot_sd_deg), 3)
     trials = []
     for k, (motion, rep) in enumerate((m, r) for m in protocol.motions for r in range(protocol.repetitions)):
-        amp = 1.0 + protocol.amplitude_jitter * float(np.clip(rng.standard_normal(), -2.5, 2.5))
-        speed = 1.0 + protocol.speed_jitter * float(np.clip(rng.standard_normal(), -2.5, 2.5))
-        trials.append(TrialPlan(k, motion, rep, np.nan, amp, speed))
-    return SessionPlan(subject_id, length, skin, tuple(trials))  # type: ignore[arg-type]
+        amp = float(np.clip(1.0 + amp_bias + normal(protocol.amplitude_jitter), *AMPLITUDE_RANGE))
+        speed = float(np.clip(1.0 + speed_bias + normal(protocol.speed_jitter), *SPEED_RANGE))
+        pos = wrist_pos + normal(protocol.trial_wrist_pos_sd_m, 3)
+        rpy = wrist_rpy + normal(np.deg2rad(protocol.trial_wrist_rot_sd_deg), 3)
+        trials.append(
+            TrialPlan(k, motion, rep, np.nan, amp, speed, tuple(map(float, pos)), tuple(map(float, rpy)))
+        )
+    return SessionPlan(subject_id, length, skin, amp_bias, speed_bias, tuple(trials))  # type: ignore[arg-type]
+
+
+def wrist_pose(hand: HandModel, tp: TrialPlan) -> tuple[np.ndarray, np.ndarray]:
+    """World pose of the palm frame for a trial: the scene's pose offset by the trial's wrist pose."""
+    p0, q0 = hand.root_pose0
+    local = np.empty(4)
+    mujoco.mju_euler2Quat(local, np.asarray(tp.wrist_rpy, dtype=np.float64), "xyz")
+    quat = np.empty(4)
+    mujoco.mju_mulQuat(quat, q0, local)
+    return p0 + np.asarray(tp.wrist_pos), quat
 
 
 def perform(
@@ -172,6 +207,7 @@ def simulate_session(protocol: Protocol, subject_id: int, seed: int) -> Recordin
     try:
         for k, (tp, start, motion) in enumerate(performed):
             obj_name = get_motion(tp.motion).object
+            hand.set_root_pose(*wrist_pose(hand, tp))
             for ft in _frame_times(protocol, motion.primitive.duration):
                 x = ft * rate
                 i = min(int(x), len(motion.t) - 2)
@@ -188,6 +224,7 @@ def simulate_session(protocol: Protocol, subject_id: int, seed: int) -> Recordin
                 origin.append(crop.origin)
     finally:
         camera.close()
+        hand.set_root_pose()
 
     err = np.concatenate([m.tip_error for _, _, m in performed])
     attrs = {
@@ -200,6 +237,9 @@ def simulate_session(protocol: Protocol, subject_id: int, seed: int) -> Recordin
         "skin_rgb": list(plan.skin_rgb),
         "trial_amplitude": [tp.amplitude for tp, _, _ in performed],
         "trial_speed": [tp.speed for tp, _, _ in performed],
+        "style_bias": [plan.amplitude_bias, plan.speed_bias],
+        "trial_wrist_pos_m": [list(tp.wrist_pos) for tp, _, _ in performed],
+        "trial_wrist_rpy_rad": [list(tp.wrist_rpy) for tp, _, _ in performed],
         "ik_tip_error_rms_m": float(np.sqrt(np.mean(err**2))),
         "ik_tip_error_max_m": float(err.max()),
     }

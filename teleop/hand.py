@@ -124,6 +124,8 @@ class HandModel:
         self.tip_site_ids = np.array([m.site(n).id for n in TIP_SITES])
         self.palm_site_id = m.site(PALM_SITE).id
         self.root_body_id = m.body(ROOT_BODY).id
+        self._root_pos0 = m.body_pos[self.root_body_id].copy()
+        self._root_quat0 = m.body_quat[self.root_body_id].copy()
         key = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "rest")
         self._rest_key = key if key >= 0 else None
 
@@ -193,6 +195,32 @@ class HandModel:
                 )
         if not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
             raise SimulationError(f"simulation unstable at t = {self.data.time:.4f} s: non-finite state")
+
+    def set_root_pose(self, pos: npt.ArrayLike | None = None, quat: npt.ArrayLike | None = None) -> None:
+        """Place the palm frame (body ``hand_root``) in its parent's frame: how the wrist is held.
+
+        Args:
+            pos: (3,) metres; ``None`` restores the model's pose.
+            quat: (4,) unit quaternion (w, x, y, z); ``None`` restores the model's orientation.
+        """
+        b = self.root_body_id
+        p = self._root_pos0 if pos is None else np.asarray(pos, dtype=np.float64)
+        q = self._root_quat0 if quat is None else np.asarray(quat, dtype=np.float64)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise InvalidInputError(f"root position must be 3 finite numbers (metres), got {pos!r}")
+        n = float(np.linalg.norm(q)) if q.shape == (4,) else 0.0
+        if q.shape != (4,) or not np.isfinite(n) or n < 1e-9:
+            raise InvalidInputError(
+                f"root quaternion must be 4 finite numbers of non-zero norm, got {quat!r}"
+            )
+        self.model.body_pos[b] = p
+        self.model.body_quat[b] = q / n
+        mujoco.mj_kinematics(self.model, self.data)
+
+    @property
+    def root_pose0(self) -> tuple[np.ndarray, np.ndarray]:
+        """The palm frame's pose in the model file: position (3,) and quaternion (4,)."""
+        return self._root_pos0.copy(), self._root_quat0.copy()
 
     # -- kinematics --------------------------------------------------------------------------------
     def site_pos(self, name: str) -> np.ndarray:

@@ -29,6 +29,8 @@ class TrialPlan:
     start_s: float
     amplitude: float
     speed: float
+    wrist_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    wrist_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -52,6 +54,12 @@ class Protocol:
         difficulty: preset of :mod:`him.emg.subject` for the subjects' sEMG.
         amplitude_jitter, speed_jitter: standard deviation of the per-repetition amplitude and speed
             factors (1.0 nominal), clipped to ±2.5 σ.
+        style_sd: standard deviation of a subject's own amplitude and speed bias (how large and how
+            fast this person performs the motions), added to every repetition's factor.
+        wrist_pos_sd_m, wrist_rot_sd_deg: standard deviation of where a subject holds the hand
+            (offset of the palm frame in the world) and how (rotation about the palm axes:
+            pronation–supination, flexion–extension, radial–ulnar deviation), per subject.
+        trial_wrist_pos_sd_m, trial_wrist_rot_sd_deg: the same, drawn again for every trial.
         store_rgb: keep the colour crops beside the depth crops.
         crop_size: side of the square Kinect crop centred on the palm, pixels (the paper: 200).
     """
@@ -70,6 +78,11 @@ class Protocol:
     difficulty: str = "default"
     amplitude_jitter: float = 0.1
     speed_jitter: float = 0.1
+    style_sd: float = 0.08
+    wrist_pos_sd_m: float = 0.01
+    wrist_rot_sd_deg: float = 8.0
+    trial_wrist_pos_sd_m: float = 0.003
+    trial_wrist_rot_sd_deg: float = 2.5
     store_rgb: bool = True
     crop_size: int = 200
 
@@ -80,10 +93,18 @@ class Protocol:
                 raise InvalidInputError(f"{name} must be a positive integer, got {v!r}")
         for name in ("rest_s", "lead_in_s", "fps", "control_hz", "emg_fs"):
             check_positive(getattr(self, name), name)
-        for name in ("amplitude_jitter", "speed_jitter"):
+        for name, hi in (
+            ("amplitude_jitter", 0.3),
+            ("speed_jitter", 0.3),
+            ("style_sd", 0.3),
+            ("wrist_pos_sd_m", 0.05),
+            ("wrist_rot_sd_deg", 20.0),
+            ("trial_wrist_pos_sd_m", 0.05),
+            ("trial_wrist_rot_sd_deg", 20.0),
+        ):
             v = getattr(self, name)
-            if not 0 <= v <= 0.3:
-                raise InvalidInputError(f"{name} must be within 0–0.3, got {v!r}")
+            if not 0 <= v <= hi:
+                raise InvalidInputError(f"{name} must be within 0–{hi}, got {v!r}")
         if self.frames not in FRAME_MODES:
             raise InvalidInputError(
                 f"unknown frames mode {self.frames!r}; expected one of: {format_choices(FRAME_MODES)}"

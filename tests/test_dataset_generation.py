@@ -57,9 +57,16 @@ def test_session_is_deterministic_and_seed_dependent(session):
     assert other.hand_length != plan_session(TINY, 0, seed=3).hand_length
 
 
-def test_subjects_differ():
+def test_subjects_differ_in_hand_style_and_wrist_pose():
     a, b = plan_session(TINY, 0, seed=3), plan_session(TINY, 1, seed=3)
     assert a.hand_length != b.hand_length and a.skin_rgb != b.skin_rgb
+    assert (a.amplitude_bias, a.speed_bias) != (b.amplitude_bias, b.speed_bias)
+    assert a.trials[0].wrist_rpy != b.trials[0].wrist_rpy
+    # the per-trial wrist pose varies around the subject's own, much less than between subjects
+    rpy = np.array(
+        [[t.wrist_rpy for t in plan_session(TINY.replace(repetitions=20), s, 3).trials] for s in range(6)]
+    )
+    assert rpy.std(axis=1).mean() < rpy.mean(axis=1).std(axis=0).mean()
 
 
 def test_generate_writes_a_dataset(tmp_path):

@@ -80,3 +80,17 @@ def test_instability_is_reported():
     h.data.qvel[:] = 1e12  # a blow-up MuJoCo flags as a bad velocity/acceleration
     with pytest.raises(SimulationError, match="simulation unstable at t ="):
         h.step(5)
+
+
+def test_root_pose_moves_the_hand_and_restores():
+    h = HandModel(scene=False)
+    p0, q0 = h.root_pose0
+    before = h.tip_positions()
+    h.set_root_pose(p0 + np.array([0.01, 0.0, 0.0]), q0)
+    np.testing.assert_allclose(h.tip_positions() - before, [[0.01, 0, 0]] * 5, atol=1e-12)
+    h.set_root_pose()
+    np.testing.assert_allclose(h.tip_positions(), before, atol=1e-12)
+    with pytest.raises(InvalidInputError, match="root quaternion must be 4 finite numbers of non-zero norm"):
+        h.set_root_pose(quat=[0, 0, 0, 0])
+    with pytest.raises(InvalidInputError, match="root position must be 3 finite numbers"):
+        h.set_root_pose(pos=[0, np.nan, 0])

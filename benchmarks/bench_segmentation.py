@@ -1,0 +1,288 @@
+"""Segmentation (Eq. 12–15) against ground truth, on the synthetic ``paper`` preset and the real Myo data.
+
+Run ``python benchmarks/bench_segmentation.py [--dataset /tmp/paper] [--myo-root DIR] [--quick]``.
+
+(a) Synthetic data set: each subject's sEMG goes through :func:`him.emg.filters.filter_emg` (the causal
+20–450 Hz band-pass + notch used online), then :func:`him.emg.segment.segment` (threshold of Eq. 12 on
+the first 3 s, which are rest in the protocol), scored by :func:`him.emg.segment_eval.
+evaluate_segmentation` against ``rec.trials`` with rest taken from ``rec.emg_label``. Targets:
+detection ≥ 98 %, median |onset error| ≤ 50 ms, false segments in rest ≤ 1 % (fraction of rest samples
+covered by segments that overlap no trial). The library defaults are scored first; then a small grid of
+documented settings (``threshold_uV``: the Eq. 12 value clipped to 30–100 µV, as by default, or the
+same rule unclipped; ``window_s``, ``hold_s``, ``min_duration_s``, ``wave_ratio``). The best setting is
+chosen on the first half of the subjects and reported on the other half too, so its figures are not
+only those it was picked for. Ranking: targets met, then ``detection − false_rest − split share``, then
+the smaller median onset error.
+
+(b) Real Myo recordings (right hand, session 1; four participants with ``--quick``): each gesture file
+(``gesture_file`` 1–7, about 60 s, rest and the gesture alternating every 5 s, rest first) is
+high-passed by ``filter_emg`` at the file's rate estimated from its 5 s blocks (only the 20 Hz high-pass
+and the 50 Hz notch remain below Nyquist) and segmented on its own; the ground truth is the non-rest
+label blocks (:func:`him.emg.segment_eval.ground_truth_from_labels`). File 0 (all rest, with small
+movements) gives the false segments per minute of pure rest. The data are raw signed 8-bit counts
+(no stated unit), so the Eq. 12 clip of 30–100 "µV" acts in counts of the 8-channel sum.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+from tqdm import tqdm
+
+from him.data import list_myo_recordings, load_myo_recording, open_dataset
+from him.emg.filters import filter_emg
+from him.emg.segment import calibrate_threshold, segment
+from him.emg.segment_eval import SegmentationScore, evaluate_segmentation, ground_truth_from_labels
+
+TARGET_DETECTION = 0.98
+TARGET_ONSET_S = 0.050
+TARGET_FALSE_REST = 0.01
+UNCLIPPED = (1e-9, 1e9)  # a clip range that never binds: Eq. 12 as computed
+
+
+class Config(NamedTuple):
+    """One setting of the segmenter: threshold rule and the keywords of :func:`segment`."""
+
+    threshold: str  # "eq12" (clipped to 30–100, the default) or "eq12_unclipped"
+    window_s: float = 0.05
+    hold_s: float = 0.0125
+    min_duration_s: float = 0.1
+    wave_ratio: float = 0.5
+
+    def label(self) -> str:
+        return (
+            f"T={self.threshold:<14s} window={self.window_s:<6g} hold={self.hold_s:<7g} "
+            f"min_dur={self.min_duration_s:<4g} wave={self.wave_ratio:g}"
+        )
+
+
+DEFAULT = Config("eq12")
+
+
+def _grid(quick: bool, myo: bool) -> list[Config]:
+    thresholds = ("eq12", "eq12_unclipped")
+    if myo:
+        axes = (thresholds, (0.05, 0.2), (0.0125, 0.1), (0.1, 0.5), (0.5,))
+    elif quick:
+        axes = (thresholds, (0.05,), (0.0125,), (0.1, 0.3), (0.5, 0.3))
+    else:
+        axes = (thresholds, (0.025, 0.05), (0.0125, 0.025), (0.1, 0.2, 0.3), (0.5, 0.3))
+    grid = [Config(*c) for c in itertools.product(*axes)]
+    return [DEFAULT, *[c for c in grid if c != DEFAULT]]
+
+
+def _segment_all(
+    x: np.ndarray, fs: float, configs: list[Config], labels: np.ndarray, truth: np.ndarray
+) -> tuple[dict[Config, SegmentationScore], dict[str, float]]:
+    """Score of every config on one filtered signal (n, C)."""
+    thresholds = {
+        "eq12": calibrate_threshold(x, fs),
+        "eq12_unclipped": calibrate_threshold(x, fs, clip_uV=UNCLIPPED),
+    }
+    out = {}
+    for c in configs:
+        segs = segment(
+            x,
+            fs,
+            threshold_uV=thresholds[c.threshold],
+            window_s=c.window_s,
+            hold_s=c.hold_s,
+            min_duration_s=c.min_duration_s,
+            wave_ratio=c.wave_ratio,
+        )
+        out[c] = evaluate_segmentation(segs, truth, x.shape[0], fs, labels=labels)
+    return out, thresholds
+
+
+def _pool(scores: list[SegmentationScore]) -> dict[str, float]:
+    """Figures of several recordings taken together (trials, segments and rest samples pooled)."""
+    n_trials = sum(s.n_trials for s in scores)
+    onset = np.concatenate([s.onset_error_s for s in scores]) if scores else np.zeros(0)
+    offset = np.concatenate([s.offset_error_s for s in scores]) if scores else np.zeros(0)
+    rest_s = sum(s.rest_s for s in scores)
+    false_rest_s = sum(s.false_rest_fraction * s.rest_s for s in scores if s.rest_s > 0)
+    n_false = sum(s.n_false for s in scores)
+    return {
+        "detection": sum(s.n_detected for s in scores) / n_trials if n_trials else float("nan"),
+        "onset": float(np.median(np.abs(onset))) if onset.size else float("nan"),
+        "offset": float(np.median(np.abs(offset))) if offset.size else float("nan"),
+        "onset_pct": np.percentile(onset, [5, 25, 50, 75, 95]) if onset.size else np.full(5, np.nan),
+        "false_rest": false_rest_s / rest_s if rest_s else float("nan"),
+        "false_per_min": n_false / (rest_s / 60.0) if rest_s else float("nan"),
+        "n_false": n_false,
+        "split": sum(s.n_split for s in scores),
+        "merged": sum(s.n_merged for s in scores),
+        "split_share": sum(s.n_split for s in scores) / n_trials if n_trials else 0.0,
+    }
+
+
+def _met(p: dict[str, float]) -> tuple[bool, bool, bool]:
+    return (
+        p["detection"] >= TARGET_DETECTION,
+        p["onset"] <= TARGET_ONSET_S,
+        p["false_rest"] <= TARGET_FALSE_REST,
+    )
+
+
+def _rank(p: dict[str, float]) -> tuple[float, float, float]:
+    onset = p["onset"] if np.isfinite(p["onset"]) else np.inf
+    return (sum(_met(p)), p["detection"] - p["false_rest"] - p["split_share"], -onset)
+
+
+def _row(name: str, p: dict[str, float]) -> str:
+    return (
+        f"{name:>10s}  det {100 * p['detection']:6.1f} %  |onset| {1000 * p['onset']:6.1f} ms  "
+        f"|offset| {1000 * p['offset']:6.0f} ms  false-in-rest {100 * p['false_rest']:6.2f} % "
+        f"({p['n_false']:4d} segs, {p['false_per_min']:5.2f}/min)  "
+        f"split {p['split']:3d}  merged {p['merged']:3d}"
+    )
+
+
+def _verdict(p: dict[str, float]) -> str:
+    names = ("detection ≥ 98 %", "median |onset| ≤ 50 ms", "false in rest ≤ 1 %")
+    return "  ".join(f"{'PASS' if ok else 'MISS'} {n}" for ok, n in zip(_met(p), names, strict=True))
+
+
+def _report(
+    title: str, per_unit: dict[str, dict[Config, SegmentationScore]], config: Config
+) -> dict[str, float]:
+    print(f"\n{title}\n  {config.label()}")
+    for unit, by_cfg in per_unit.items():
+        print(_row(unit, _pool([by_cfg[config]])))
+    overall = _pool([by_cfg[config] for by_cfg in per_unit.values()])
+    print(_row("overall", overall))
+    pct = ", ".join(f"{1000 * v:.0f}" for v in overall["onset_pct"])
+    print(f"  signed onset error, percentiles 5/25/50/75/95: {pct} ms  →  {_verdict(overall)}")
+    return overall
+
+
+def _best(
+    per_unit: dict[str, dict[Config, SegmentationScore]], units: list[str], configs: list[Config]
+) -> Config:
+    return max(configs, key=lambda c: _rank(_pool([per_unit[u][c] for u in units])))
+
+
+def synthetic(dataset: Path, quick: bool) -> None:
+    ds = open_dataset(dataset)
+    n = min(len(ds), 2) if quick else len(ds)
+    configs = _grid(quick, myo=False)
+    per_subject: dict[str, dict[Config, SegmentationScore]] = {}
+    t0 = time.perf_counter()
+    for i in tqdm(range(n), desc="subjects", leave=False):
+        rec = ds.read(i, load_frames=False)
+        x = filter_emg(rec.emg_uV(), rec.fs)
+        scores, thr = _segment_all(x, rec.fs, configs, rec.emg_label, rec.trials)
+        per_subject[f"subject {rec.subject_id}"] = scores
+        tqdm.write(
+            f"subject {rec.subject_id}: Eq. 12 threshold {thr['eq12_unclipped']:.1f} µV unclipped, "
+            f"{thr['eq12']:.1f} µV after the 30–100 µV clip"
+        )
+        del x
+    print(
+        f"\n(a) synthetic data set {dataset}: {n} subjects, {len(configs)} settings, "
+        f"{time.perf_counter() - t0:.0f} s"
+    )
+    _report("library defaults", per_subject, DEFAULT)
+    units = list(per_subject)
+    tune, held = units[: max(1, len(units) // 2)], units[max(1, len(units) // 2) :]
+    best = _best(per_subject, tune, configs)
+    _report(f"best setting, chosen on {', '.join(tune)}", per_subject, best)
+    if held:
+        print(_row("held-out", _pool([per_subject[u][best] for u in held])) + f"  ({', '.join(held)})")
+    print("\n  all settings (pooled over subjects):")
+    for c in sorted(configs, key=lambda c: _rank(_pool([s[c] for s in per_subject.values()])), reverse=True):
+        print("  " + c.label() + " |" + _row("", _pool([s[c] for s in per_subject.values()]))[10:])
+
+
+Scores = dict[Config, SegmentationScore]
+
+
+def _myo_file(path: Path, configs: list[Config]) -> tuple[str, float, list[Scores], list[Scores]]:
+    rec = load_myo_recording(path)
+    with np.load(path, allow_pickle=False) as z:
+        gfile = z["gesture_file"]
+    fs = float(rec.attrs["fs_estimated_hz"] or rec.fs)
+    gestures: list[Scores] = []
+    rest_only: list[Scores] = []
+    for g in np.unique(gfile):
+        rows = np.flatnonzero(gfile == g)
+        lab = rec.emg_label[rows].astype(np.int64)
+        if lab[: int(3.0 * fs)].max() != -1:
+            tqdm.write(f"{path.name} file {g}: does not start with 3 s of rest, skipped")
+            continue
+        x = filter_emg(rec.emg[rows].astype(np.float64), fs)
+        scores, _ = _segment_all(x, fs, configs, lab, ground_truth_from_labels(lab))
+        (gestures if scores[DEFAULT].n_trials else rest_only).append(scores)
+    return rec.attrs["participant"], fs, gestures, rest_only
+
+
+def _mean_std(values: list[float], scale: float, unit: str, digits: int = 1) -> str:
+    v = scale * np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    return f"{v.mean():.{digits}f} ± {v.std(ddof=1) if v.size > 1 else 0.0:.{digits}f} {unit}"
+
+
+def myo(root: Path | None, quick: bool) -> None:
+    files = [f for f in list_myo_recordings(root) if f.hand == "right" and f.session == 1]
+    files = files[:4] if quick else files
+    configs = _grid(quick, myo=True)
+    per_part: dict[str, dict[Config, list[SegmentationScore]]] = {}
+    rest_files: dict[str, dict[Config, list[SegmentationScore]]] = {}
+    fs_all = []
+    for f in tqdm(files, desc="Myo files", leave=False):
+        part, fs, gestures, rest_only = _myo_file(f.path, configs)
+        fs_all.append(fs)
+        per_part[part] = {c: [s[c] for s in gestures] for c in configs}
+        rest_files[part] = {c: [s[c] for s in rest_only] for c in configs}
+    print(
+        f"\n(b) real Myo recordings, right hand session 1: {len(files)} participants, gesture files 1–7 "
+        f"each; estimated rate {min(fs_all):.0f}–{max(fs_all):.0f} Hz"
+    )
+    units = list(per_part)
+    # no targets here: rank by detection − false share of rest − split share only
+    best = max(configs, key=lambda c: _rank(_pool([s for u in units for s in per_part[u][c]]))[1])
+    for name, c in (("library defaults", DEFAULT), ("best setting (chosen on all participants)", best)):
+        pooled = {u: _pool(per_part[u][c]) for u in units}
+        overall = _pool([s for u in units for s in per_part[u][c]])
+        rest = _pool([s for u in units for s in rest_files[u][c]])
+        print(f"\n{name}\n  {c.label()}")
+        for u in units:
+            print(_row(u, pooled[u]))
+        print(_row("overall", overall))
+        pct = ", ".join(f"{1000 * v:.0f}" for v in overall["onset_pct"])
+        print(f"  signed onset error, percentiles 5/25/50/75/95: {pct} ms")
+        print(
+            "  per participant (mean ± std): detection "
+            + _mean_std([p["detection"] for p in pooled.values()], 100, "%")
+            + ", median |onset| "
+            + _mean_std([p["onset"] for p in pooled.values()], 1000, "ms", 0)
+            + ", false in rest "
+            + _mean_std([p["false_rest"] for p in pooled.values()], 100, "%", 2)
+            + ", split trials "
+            + _mean_std([p["split_share"] for p in pooled.values()], 100, "%")
+        )
+        print(
+            f"  rest-only file 0: {rest['n_false']} false segments, {rest['false_per_min']:.2f}/min, "
+            f"{100 * rest['false_rest']:.2f} % of its samples"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dataset", type=Path, default=Path("/tmp/paper"), help="synthetic data set")
+    parser.add_argument("--myo-root", type=Path, default=None, help="the myo_readings_wrist folder")
+    parser.add_argument("--quick", action="store_true", help="2 subjects, 4 Myo participants, small grid")
+    parser.add_argument("--skip-synthetic", action="store_true", help="only the Myo part")
+    args = parser.parse_args()
+    if not args.skip_synthetic:
+        synthetic(args.dataset, args.quick)
+    myo(args.myo_root, args.quick)
+
+
+if __name__ == "__main__":
+    main()

@@ -156,7 +156,7 @@ def test_to_dict_from_dict_round_trip_through_json() -> None:
 
 
 def test_similar_motions_are_similar_and_the_set_is_separable_but_not_trivially() -> None:
-    subjects = [SubjectModel.sample(i, 2) for i in range(2)]
+    subjects = [SubjectModel.sample(i, 2) for i in range(3)]
     x, y, g = fixtures.trial_rms(subjects, 6, np.random.default_rng(2))
     patterns = np.array([np.log(x[(y == m) & (g == 0)]).mean(axis=0) for m in range(10)])
     corr = np.corrcoef(patterns - patterns.mean(axis=0))

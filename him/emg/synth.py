@@ -7,7 +7,9 @@ The generator, step by step:
    muscle's joint actions, plus the subject's co-contraction share of the antagonist effort, wrist
    stabilisation coupled to the summed finger effort, and baseline tone; clipped to [0, 1] of MVC.
 2. **Activation** (:func:`activation_dynamics`): first-order dynamics with a 15 ms activation and a
-   50 ms deactivation time constant, exact for demand held between joint samples.
+   50 ms deactivation time constant, exact for demand held between joint samples. The demand is read
+   ``emd_s`` ahead of the kinematics (the electromechanical delay, 50 ms by default: muscle
+   activity precedes the movement it causes, as in real recordings).
 3. **Repetition variability**: each muscle's gain is multiplied by ``exp(σ z(t))``, with ``z`` a
    unit-variance Ornstein–Uhlenbeck process (correlation time ``variability_time_s``) started from its
    stationary law, so a call as short as one trial sees a fresh random gain per muscle and a long
@@ -47,6 +49,7 @@ from him.errors import InvalidInputError
 from him.joints import validate_joint_trajectory
 
 __all__ = [
+    "ELECTROMECHANICAL_DELAY_S",
     "MIN_FS",
     "SCALE_UV",
     "EMGSignal",
@@ -65,6 +68,8 @@ MIN_FS = 1000.0
 """Lowest EMG sampling rate accepted, Hz (the 20–450 Hz sensor band needs it)."""
 BLOCK_SAMPLES = 32768
 """EMG samples generated per block."""
+ELECTROMECHANICAL_DELAY_S = 0.05
+"""Default lead of muscle activity over the movement it causes, s (typically 30–100 ms)."""
 TAU_ACTIVATION_S = 0.015
 TAU_DEACTIVATION_S = 0.050
 _F_LOW_HZ, _F_HIGH_HZ = 40.0, 130.0
@@ -158,6 +163,7 @@ def synthesize_emg(
     rng: np.random.Generator,
     fs: float = 4000.0,
     torques: npt.ArrayLike | None = None,
+    emd_s: float = ELECTROMECHANICAL_DELAY_S,
 ) -> EMGSignal:
     """Generate sEMG for a joint trajectory.
 
@@ -170,6 +176,7 @@ def synthesize_emg(
         fs: EMG sampling rate, Hz (≥ :data:`MIN_FS`).
         torques: optional (k, 20) joint torques, N·m, same columns as ``joints``; they add to the
             demand derived from the kinematics.
+        emd_s: electromechanical delay, s (≥ 0): the activation leads the kinematics by this much.
 
     Returns:
         The :class:`EMGSignal`, ``round(k * fs / fs_joints)`` samples × ``subject.n_channels``.
@@ -203,7 +210,13 @@ def synthesize_emg(
             f"a trajectory of {k} samples at {fs_joints:g} Hz is shorter than one EMG sample at {fs:g} Hz"
         )
 
-    act = activation_dynamics(muscle_demand(q, fs_joints, subject, tau), fs_joints)
+    if not (np.isfinite(emd_s) and 0.0 <= emd_s <= 1.0):
+        raise InvalidInputError(f"emd_s must be within 0–1 s, got {emd_s!r}")
+    demand = muscle_demand(q, fs_joints, subject, tau)
+    lead = round(emd_s * fs_joints)
+    if lead:
+        demand = np.concatenate([demand[lead:], np.repeat(demand[-1:], min(lead, k), axis=0)])[:k]
+    act = activation_dynamics(demand, fs_joints)
     rho = np.exp(-1.0 / (fs_joints * subject.variability_time_s))
     z0 = rng.standard_normal(len(MUSCLES))
     z, _ = signal.lfilter(

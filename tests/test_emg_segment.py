@@ -43,7 +43,7 @@ def test_finds_bursts_at_4khz_16ch():
 def test_works_at_200hz_8ch():
     fs = 200.0
     segmenter = Segmenter(fs, 30.0)
-    assert (segmenter.window, segmenter.hold, segmenter.min_samples) == (10, 3, 20)
+    assert (segmenter.window, segmenter.hold, segmenter.min_samples) == (10, 3, 60)
     segs = segment(_recording(fs, 8, 20.0, seed=1), fs)
     assert len(segs) == len(BURSTS_S)
     for seg, (a, b) in zip(segs, BURSTS_S, strict=True):

@@ -57,19 +57,19 @@ def make_recording(
 ) -> Recording:
     """A small synthetic session: each motion has its own channel amplitude pattern, shared by subjects
     (with a per-subject gain), Gaussian noise at rest; two depth crops per trial whose finger count
-    encodes the motion. First 1 s is rest (segmentation calibration)."""
+    encodes the motion. The first 3 s are rest (the calibration sample of Eq. 12)."""
     rng = np.random.default_rng([seed, subject])
     patterns = np.random.default_rng(seed).uniform(20, 120, (motions, channels))
     gain = rng.uniform(0.85, 1.15, channels)
     order = [(m, r) for r in range(reps) for m in range(motions)]
     n_trial, n_rest = int(trial_s * fs), int(rest_s * fs)
-    n = int(1.0 * fs) + len(order) * (n_trial + n_rest)
+    n = int(3.0 * fs) + len(order) * (n_trial + n_rest)
     emg = rng.normal(0, 3.0, (n, channels))
     label = np.full(n, -1, np.int16)
     trial_idx = np.full(n, -1, np.int16)
     starts, stops, ms, rs = [], [], [], []
     depth, frame_t, frame_trial, origins = [], [], [], []
-    pos = int(1.0 * fs)
+    pos = int(3.0 * fs)
     for i, (m, r) in enumerate(order):
         s, e = pos, pos + n_trial
         emg[s:e] += rng.normal(0, 1, (n_trial, channels)) * patterns[m] * gain

@@ -8,7 +8,11 @@ How the paper's equations are read here:
   add up in the sum.
 * **Threshold (Eq. 12).** From a rest sample (the first 3 s by default), with ``a = |u|``:
   ``T = 3·mean(a)`` if ``max(a) > 30·mean(a)`` (a few spikes dominate), else ``T = max(a)/3``; then
-  clipped to the paper's 30–100 µV. The clip is in µV of the *amplitude* domain, the domain of ``u``.
+  clipped to the paper's 30–100 µV, read as the range for *one channel's worth* of signal: the sum of
+  ``C`` channels of independent noise grows as ``√C``, so the sum's threshold is clipped to
+  ``[30, 100]·√C`` µV (120–400 µV for 16 channels; for one channel exactly the paper's range). A clip
+  that did not scale would bind for most 16-channel recordings, whose summed rest noise alone reaches
+  80–165 µV in our synthetic data, and flood the rest periods with false segments.
 * **Envelope (Eq. 13).** ``F_p(t) = (1/l) Σ_{i=t−l+1..t} u(i)²`` is a moving power (µV²); it is compared
   with the amplitude threshold as its square root, the moving RMS ``r(t) = sqrt(F_p(t))`` (µV), against
   ``T`` (µV): like with like. Before the stream has ``l`` samples the missing ones count as zeros, as if
@@ -31,8 +35,9 @@ How the paper's equations are read here:
   (``wave_ratio = 0.5``: the threshold is below the half-range level ``(P + b)/2`` of Eq. 15). This
   rejects noise excursions that barely cross ``T``; ``wave_ratio = 1`` disables it. A segment that
   begins before any full window was seen has no baseline and passes.
-* **Minimum duration.** Segments shorter than ``min_duration_s`` (0.1 s) are rejected too: an electrode
-  spike lifts the power for one window but gives a segment of a few samples.
+* **Minimum duration.** Segments shorter than ``min_duration_s`` (0.3 s) are rejected too: an electrode
+  spike lifts the power for one window but gives a segment of a few samples, and a brief burst of
+  tonic activity in rest is not a motion (in-hand motions last seconds).
 
 :class:`Segmenter` is the one implementation; :func:`segment` runs it over a whole recording, so offline
 and streaming give identical segments.
@@ -146,7 +151,8 @@ def calibrate_threshold(
             it when shorter).
         fs: sampling rate, Hz.
         duration_s: length of the calibration sample, s (the paper's 3 s).
-        clip_uV: allowed (low, high) range of T, µV.
+        clip_uV: allowed (low, high) range of T for one channel, µV; the threshold of the sum of
+            ``C`` channels is clipped to ``clip_uV · √C``.
 
     Returns:
         T in µV of the across-channel sum signal.
@@ -169,7 +175,8 @@ def calibrate_threshold(
     a = np.abs(_sum_channels(x[:n]))
     mean, peak = float(a.mean()), float(a.max())
     raw = 3.0 * mean if peak > 30.0 * mean else peak / 3.0
-    threshold = min(max(raw, low), high)
+    k = float(np.sqrt(x.shape[1]))
+    threshold = min(max(raw, low * k), high * k)
     if threshold != raw:
         logger.info("Eq. 12 threshold %.1f µV clipped to %.1f µV", raw, threshold)
     return threshold
@@ -239,7 +246,7 @@ class Segmenter:
         *,
         window_s: float = 0.05,
         hold_s: float = 0.0125,
-        min_duration_s: float = 0.1,
+        min_duration_s: float = 0.3,
         wave_ratio: float = 0.5,
     ) -> None:
         self.fs = check_positive(fs, "fs")
@@ -366,7 +373,7 @@ def segment(
     calibration_s: float = CALIBRATION_S,
     window_s: float = 0.05,
     hold_s: float = 0.0125,
-    min_duration_s: float = 0.1,
+    min_duration_s: float = 0.3,
     wave_ratio: float = 0.5,
 ) -> list[Segment]:
     """Segments of a whole recording, by the same :class:`Segmenter` that serves streams.

@@ -7,12 +7,13 @@ Run ``python benchmarks/bench_segmentation.py [--dataset /tmp/paper] [--myo-root
 the first 3 s, which are rest in the protocol), scored by :func:`him.emg.segment_eval.
 evaluate_segmentation` against ``rec.trials`` with rest taken from ``rec.emg_label``. Targets:
 detection ≥ 98 %, median |onset error| ≤ 50 ms, false segments in rest ≤ 1 % (fraction of rest samples
-covered by segments that overlap no trial). The library defaults are scored first; then a small grid of
-documented settings (``threshold_uV``: the Eq. 12 value clipped to 30–100 µV, as by default, or the
-same rule unclipped; ``window_s``, ``hold_s``, ``min_duration_s``, ``wave_ratio``). The best setting is
-chosen on the first half of the subjects and reported on the other half too, so its figures are not
-only those it was picked for. Ranking: targets met, then ``detection − false_rest − split share``, then
-the smaller median onset error.
+covered by segments that overlap no trial). The library defaults are scored first; then a small grid
+of documented settings: ``threshold_uV`` (the Eq. 12 value clipped to 30–100 µV per channel, i.e.
+``[30, 100]·√C`` for the sum of C channels, as by default, or the same rule unclipped), ``window_s``,
+``hold_s``, ``min_duration_s`` and ``wave_ratio``. The best setting is chosen on the first half of the
+subjects and reported on the other half too, so its figures are not only those it was picked for.
+Ranking: targets met, then ``detection − false_rest − split share``, then the smaller median onset
+error.
 
 (b) Real Myo recordings (right hand, session 1; four participants with ``--quick``): each gesture file
 (``gesture_file`` 1–7, about 60 s, rest and the gesture alternating every 5 s, rest first) is
@@ -20,7 +21,8 @@ high-passed by ``filter_emg`` at the file's rate estimated from its 5 s blocks (
 and the 50 Hz notch remain below Nyquist) and segmented on its own; the ground truth is the non-rest
 label blocks (:func:`him.emg.segment_eval.ground_truth_from_labels`). File 0 (all rest, with small
 movements) gives the false segments per minute of pure rest. The data are raw signed 8-bit counts
-(no stated unit), so the Eq. 12 clip of 30–100 "µV" acts in counts of the 8-channel sum.
+(no stated unit), so the Eq. 12 clip of 30–100 "µV" per channel (85–283 for the 8-channel sum) acts
+in counts.
 """
 
 from __future__ import annotations
@@ -48,10 +50,10 @@ UNCLIPPED = (1e-9, 1e9)  # a clip range that never binds: Eq. 12 as computed
 class Config(NamedTuple):
     """One setting of the segmenter: threshold rule and the keywords of :func:`segment`."""
 
-    threshold: str  # "eq12" (clipped to 30–100, the default) or "eq12_unclipped"
+    threshold: str  # "eq12" (clipped to 30–100 per channel, the default) or "eq12_unclipped"
     window_s: float = 0.05
     hold_s: float = 0.0125
-    min_duration_s: float = 0.1
+    min_duration_s: float = 0.3
     wave_ratio: float = 0.5
 
     def label(self) -> str:

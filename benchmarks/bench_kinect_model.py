@@ -8,13 +8,15 @@ Usage: ``python benchmarks/bench_kinect_model.py [--quick]``
    depth levels vs z²/(8 f b) (ratio, within ±10 %).
 2. Frames per second of MuJoCo's 640 × 480 depth render of a small scene (desk, capsule "fingers",
    camera 0.75 m away with the Kinect's field of view), of render + model on the full frame, and of
-   render + model on the 200 × 200 crop around the hand; the model's added time as a fraction of the
-   render (target ≤ 30 %). Medians of ``time.perf_counter``.
+   render + model on the 200 × 200 crop around the hand, for each backend of the model (numpy, and
+   numba when installed); the model's added time as a fraction of the render (target ≤ 30 %). Medians
+   of ``time.perf_counter``. The plane check runs on the default backend (``HIM_DEPTH_BACKEND``).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import time
 
@@ -82,38 +84,50 @@ def speed_check(n: int) -> None:
     renderer = mujoco.Renderer(model, 480, 640)
     renderer.enable_depth_rendering()
     far = float(model.vis.map.zfar * model.stat.extent)
-    sim_full = KinectDepthSimulator(KINECT_V1)
     crop_cam = KINECT_V1.cropped((140, 220), (200, 200))
-    sim_crop = KinectDepthSimulator(crop_cam)
+    backends = ["numpy"] + (["numba"] if importlib.util.find_spec("numba") else [])
+    sims = {
+        b: (KinectDepthSimulator(KINECT_V1, backend=b), KinectDepthSimulator(crop_cam, backend=b))
+        for b in backends
+    }
     rng = np.random.default_rng(0)
 
     def render() -> np.ndarray:
         renderer.update_scene(data, camera="kinect")
         return renderer.render()
 
-    # Interleaved, so that load from other processes on the machine hits all three alike.
-    t_render, t_full, t_crop = [], [], []
+    # Interleaved, so that load from other processes on the machine hits everything alike.
+    t_render: list[float] = []
+    t_model = {(b, part): [] for b in backends for part in ("full", "crop")}
     valid = 0.0
-    for i in range(n + 3):
+    for _ in range(n + 3):
         t0 = time.perf_counter()
         depth = render()
-        t1 = time.perf_counter()
-        full = sim_full(depth, rng, far=far)
-        t2 = time.perf_counter()
+        t_render.append(time.perf_counter() - t0)
         crop, _ = crop_around(depth, (320, 240), 200)
-        sim_crop(crop, rng, far=far)
-        t3 = time.perf_counter()
-        if i >= 3:  # warm-up frames are not counted
-            t_render.append(t1 - t0)
-            t_full.append(t2 - t1)
-            t_crop.append(t3 - t2)
-            valid = float(np.mean(full > 0))
-    r, f, c = (float(np.median(t)) * 1e3 for t in (t_render, t_full, t_crop))
+        for b, (sim_full, sim_crop) in sims.items():
+            t1 = time.perf_counter()
+            full = sim_full(depth, rng, far=far)
+            t2 = time.perf_counter()
+            sim_crop(crop, rng, far=far)
+            t3 = time.perf_counter()
+            t_model[b, "full"].append(t2 - t1)
+            t_model[b, "crop"].append(t3 - t2)
+        valid = float(np.mean(full > 0))
+    r = float(np.median(t_render[3:])) * 1e3  # warm-up frames (and the first compile) are not counted
     print(f"speed ({n} frames, medians; {valid:.0%} of the full frame has a reading)")
-    print(f"   render 640×480 depth           {r:6.2f} ms  {1e3 / r:6.1f} fps")
-    print(f"   render + model (full frame)    {r + f:6.2f} ms  {1e3 / (r + f):6.1f} fps  (model {f:.2f} ms)")
-    print(f"   render + model (200×200 crop)  {r + c:6.2f} ms  {1e3 / (r + c):6.1f} fps  (model {c:.2f} ms)")
-    print(f"   added by the model: full frame +{f / r:.0%}, crop +{c / r:.0%} of the render (target ≤ +30 %)")
+    print(f"   render 640×480 depth                  {r:6.2f} ms  {1e3 / r:6.1f} fps")
+    for b in backends:
+        f, c = (float(np.median(t_model[b, part][3:])) * 1e3 for part in ("full", "crop"))
+        for label, t in (("full frame)", f), ("200×200)   ", c)):
+            print(
+                f"   [{b:5s}] render + model ({label}  {r + t:6.2f} ms  {1e3 / (r + t):6.1f} fps"
+                f"  (model {t:.2f} ms)"
+            )
+        print(
+            f"   [{b:5s}] added by the model: full frame +{f / r:.0%}, crop +{c / r:.0%} of the render"
+            f" (ratio {(r + f) / r:.2f}, {(r + c) / r:.2f}; target ≤ +30 %)"
+        )
     renderer.close()
 
 

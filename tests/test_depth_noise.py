@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
 
 import numpy as np
 import pytest
 
+from him.depth import _kernels
 from him.depth.camera import KINECT_V1, CameraIntrinsics
 from him.depth.incidence import incidence_cos
 from him.depth.noise import (
@@ -23,6 +25,17 @@ from him.errors import InvalidInputError
 
 FB = 580.0 * 0.075  # f·b of the Kinect v1, px·m
 NO_LATERAL = KinectV1Params(lateral_sigma_px=0.0)
+HAVE_NUMBA = importlib.util.find_spec("numba") is not None
+needs_numba = pytest.mark.skipif(not HAVE_NUMBA, reason="numba is not installed")
+
+
+@pytest.fixture(
+    autouse=True, params=["numpy", pytest.param("numba", marks=needs_numba)], ids=lambda b: f"env-{b}"
+)
+def env_backend(request, monkeypatch):
+    """Every test runs with each backend as the default (tests naming a backend override it)."""
+    monkeypatch.setenv("HIM_DEPTH_BACKEND", request.param)
+    return request.param
 
 
 def _step_scene(z_near: float = 0.8, z_far: float = 1.6) -> np.ndarray:
@@ -225,3 +238,140 @@ def test_invalid_inputs():
         projector_shadow_mask(np.ones((3, 3)), KINECT_V1)
     with pytest.raises(InvalidInputError, match="at least 2 × 2 to estimate normals"):
         incidence_cos(np.ones((1, 5)), CameraIntrinsics(5, 1, 580.0, 580.0, 2.0, 0.0))
+
+
+# ---- backends: the compiled path against the numpy reference ----
+
+
+def _mixed_scene() -> np.ndarray:
+    """Step edge, a plane slanted towards grazing, out-of-range and no-hit patches, 480 × 640."""
+    z = _step_scene()
+    u = np.arange(640)
+    z[:, :160] = (1.0 / (1 + 0.0025 * (u[:160] - 80))).astype(np.float32)
+    z[400:, 500:] = np.inf
+    z[:30, 600:] = 5.0
+    z[440:, :40] = 0.3
+    return z
+
+
+def _levels(m: np.ndarray, fx: float = 580.0) -> np.ndarray:
+    """Disparity level (1/8 px steps) of float readings in metres, 0 where there is no reading."""
+    with np.errstate(divide="ignore"):
+        return np.where(m > 0, np.rint(fx * 0.075 * 8 / m.astype(np.float64)), 0)
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    ("params", "origin", "size"),
+    [
+        (KINECT_V1_PARAMS, (0, 0), (480, 640)),
+        (KinectV1Params(projector_side="left"), (0, 0), (480, 640)),
+        (NO_LATERAL, (140, 220), (200, 200)),
+        (KINECT_V1_PARAMS, (190, 270), (100, 120)),
+    ],
+)
+def test_backends_agree_for_a_seed(params, origin, size):
+    cam = KINECT_V1.cropped(origin, size)
+    z = _mixed_scene()[origin[0] : origin[0] + size[0], origin[1] : origin[1] + size[1]]
+    ref = KinectDepthSimulator(cam, params, backend="numpy")
+    fast = KinectDepthSimulator(cam, params, backend="numba")
+    assert (ref.backend, fast.backend) == ("numpy", "numba")
+    a, b = ref.measure_m(z, np.random.default_rng(21)), fast.measure_m(z, np.random.default_rng(21))
+    assert a.dtype == b.dtype == np.float32 and a.shape == b.shape == size
+    va, vb = a > 0, b > 0
+    assert va.mean() > 0.5 and np.mean(va != vb) <= 0.002
+    both = va & vb
+    assert np.mean(np.abs(_levels(a) - _levels(b))[both] <= 1) >= 0.99
+    assert np.mean(a[both] == b[both]) >= 0.99
+    mm_a, mm_b = ref(z, np.random.default_rng(22)), fast(z, np.random.default_rng(22))
+    assert mm_b.dtype == np.uint16 and np.mean(mm_a == mm_b) >= 0.99
+
+
+@needs_numba
+def test_fast_path_float_and_mm_outputs_and_float64_input_agree():
+    z = _mixed_scene()
+    sim = KinectDepthSimulator(KINECT_V1, backend="numba")
+    mm = sim(z, np.random.default_rng(11))
+    m = sim.measure_m(z, np.random.default_rng(11))
+    diff = np.abs(np.rint(m.astype(np.float64) * 1000) - mm)  # float32 metres put ties a hair off .5 mm
+    assert diff.max() <= 1 and np.mean(diff == 0) > 0.99
+    assert np.array_equal(sim(z.astype(np.float64), np.random.default_rng(11)), mm)
+    assert not np.array_equal(sim(z, np.random.default_rng(12)), mm)
+
+
+@needs_numba
+@pytest.mark.parametrize("z0", [0.5, 1.0, 2.0, 3.0])
+def test_fast_path_plane_std_matches_nguyen(z0):
+    cam = KINECT_V1.cropped((210, 290), (60, 60))
+    sim = KinectDepthSimulator(cam, backend="numba")
+    z = np.full(cam.shape, z0, np.float32)
+    rng = np.random.default_rng(30)
+    frames = np.stack([sim.measure_m(z, rng) for _ in range(10)])[:, 10:-10, 10:-10].astype(np.float64)
+    assert np.all(frames > 0)
+    assert frames.std() == pytest.approx(float(sigma_z(z0)), rel=0.25)
+    assert frames.mean() == pytest.approx(z0, abs=0.2 * float(sigma_z(z0)))
+
+
+@needs_numba
+@pytest.mark.parametrize(
+    ("side", "expected"), [("right", np.arange(273, 300)), ("left", np.arange(400, 427))]
+)
+def test_fast_path_shadow_band_width(side, expected):
+    z = _step_scene()
+    params = KinectV1Params(lateral_sigma_px=0.0, projector_side=side)
+    out = simulate_kinect_depth(z, KINECT_V1, np.random.default_rng(3), params=params, backend="numba")
+    zero = np.flatnonzero(out[250] == 0)
+    assert np.array_equal(zero, expected)
+    assert np.array_equal(out == 0, projector_shadow_mask(z, KINECT_V1, projector_side=side))
+
+
+@needs_numba
+def test_fast_path_no_reading_out_of_range_no_hit_and_far_plane():
+    z = np.ones((10, 80), np.float32)
+    z[:, 0:10], z[:, 10:20], z[:, 20:30] = 0.3, 4.5, np.nan
+    z[:, 30:40], z[:, 40:50], z[:, 50:60] = np.inf, -1.0, 0.0
+    cam = KINECT_V1.cropped((235, 280), (10, 80))
+    out = simulate_kinect_depth(z, cam, np.random.default_rng(4), params=NO_LATERAL, backend="numba")
+    assert not out[:, :60].any()
+    assert np.all(out[:, 61:] > 0)
+    z[:, 20:60] = 20.0
+    params = KinectV1Params(lateral_sigma_px=0.0, z_max_m=30.0)
+    out = simulate_kinect_depth(z, cam, np.random.default_rng(4), params=params, far=20.0, backend="numba")
+    assert not out[:, 22:59].any()
+    assert np.all(np.abs(out[:, 11:19].astype(float) - 4500) < 200)
+
+
+def test_backend_choice_and_errors(monkeypatch):
+    assert KinectDepthSimulator(KINECT_V1, backend="numpy").backend == "numpy"
+    auto = KinectDepthSimulator(KINECT_V1, backend="auto").backend
+    assert auto == ("numba" if HAVE_NUMBA else "numpy")
+    monkeypatch.setenv("HIM_DEPTH_BACKEND", "numpy")
+    assert KinectDepthSimulator(KINECT_V1).backend == "numpy"
+    choices = "expected one of: auto, numpy, numba"
+    with pytest.raises(InvalidInputError, match=f"unknown backend 'cuda'; {choices}"):
+        KinectDepthSimulator(KINECT_V1, backend="cuda")
+    monkeypatch.setenv("HIM_DEPTH_BACKEND", "fast")
+    with pytest.raises(InvalidInputError, match="unknown HIM_DEPTH_BACKEND 'fast'; expected one of: auto"):
+        simulate_kinect_depth(np.ones(KINECT_V1.shape), KINECT_V1, np.random.default_rng(0))
+    monkeypatch.delenv("HIM_DEPTH_BACKEND")
+    monkeypatch.setattr(_kernels, "load_kernels", lambda: None)  # as without numba
+    assert KinectDepthSimulator(KINECT_V1).backend == "numpy"
+    with pytest.raises(InvalidInputError, match=r"backend 'numba' needs numba.*pip install numba"):
+        KinectDepthSimulator(KINECT_V1, backend="numba")
+
+
+@needs_numba
+def test_kernels_compile_without_a_writable_cache(monkeypatch):
+    import numba
+
+    njit = numba.njit
+
+    def no_cache(*args, cache=False, **kwargs):
+        if cache:
+            raise RuntimeError("cannot cache function: no locator available")
+        return njit(*args, **kwargs)
+
+    monkeypatch.setattr(numba, "njit", no_cache)
+    kernels = _kernels.load_kernels.__wrapped__()
+    assert callable(kernels.quantise_frame) and callable(kernels.resample_frame)
+    assert not kernels.quantise_frame._cache_hits  # a dispatcher of its own, not the cached one

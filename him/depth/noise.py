@@ -31,6 +31,13 @@ Gaussian; both take their bits from ``rng.bit_generator``, several times faster 
 ``rng.standard_normal``. The arithmetic runs in float32 over bands of rows small enough to stay in
 cache. :class:`KinectDepthSimulator` keeps its buffers between frames (one instance per thread).
 
+Backends: with numba installed the model runs as two compiled passes over the image
+(:mod:`him.depth._kernels`, about 4× faster: ~2 ms per 640 × 480 frame on one core), the same arithmetic
+on the same random bits; it differs from the numpy path only in the last float32 bit of arccos, so a
+reading rarely moves to the neighbouring disparity level. ``backend="auto"`` (the default, or the
+environment variable ``HIM_DEPTH_BACKEND``) takes it when numba imports and the numpy path otherwise;
+``"numpy"`` and ``"numba"`` force one.
+
 Crops: pass the crop with ``intrinsics.cropped(origin, size)``. Everything is exact on a crop except
 the projector shadow: an occluder outside the crop's edge facing the projector is not seen. Bands of
 full rows are exact.
@@ -38,6 +45,7 @@ full rows are exact.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from functools import lru_cache
@@ -47,12 +55,14 @@ import numpy.typing as npt
 from scipy.special import ndtr, ndtri
 
 from him._validation import check_positive
+from him.depth._kernels import BACKENDS, Backend, CompiledFrame, load_kernels, resolve_backend
 from him.depth.camera import CameraIntrinsics
 from him.depth.incidence import IncidenceWorkspace
 from him.depth.shadow import ProjectorSide, check_projector_side, shadow_from_disparity
 from him.errors import InvalidInputError
 
 __all__ = [
+    "BACKENDS",
     "KINECT_V1_PARAMS",
     "KinectDepthSimulator",
     "KinectV1Params",
@@ -61,6 +71,8 @@ __all__ = [
     "sigma_z",
     "simulate_kinect_depth",
 ]
+
+log = logging.getLogger(__name__)
 
 _FAR_TOLERANCE = 1e-3
 _N_LUT = 65536
@@ -174,8 +186,13 @@ class KinectDepthSimulator:
     Args:
         intrinsics: camera of the images that will be passed (a crop's intrinsics for crops).
         params: sensor parameters.
-        band_rows: rows processed together; by default bands of about 40 000 pixels, which keep the
-            work buffers in cache.
+        band_rows: rows processed together by the numpy path; by default bands of about 40 000 pixels,
+            which keep the work buffers in cache.
+        backend: ``"auto"`` (compiled with numba when it imports, else numpy), ``"numpy"`` or ``"numba"``;
+            None reads the environment variable ``HIM_DEPTH_BACKEND`` (default ``"auto"``).
+
+    Attributes:
+        backend: the implementation in use, ``"numpy"`` or ``"numba"``.
 
     Call with ``(depth_m, rng, far=None)``; see :func:`simulate_kinect_depth`.
     """
@@ -185,6 +202,7 @@ class KinectDepthSimulator:
         intrinsics: CameraIntrinsics,
         params: KinectV1Params = KINECT_V1_PARAMS,
         band_rows: int | None = None,
+        backend: Backend | None = None,
     ) -> None:
         if not isinstance(intrinsics, CameraIntrinsics):
             raise InvalidInputError(f"intrinsics must be a CameraIntrinsics, got {type(intrinsics).__name__}")
@@ -205,6 +223,23 @@ class KinectDepthSimulator:
         self._dq_min = np.float32(1000 * fb / s / 65535)  # below: the reading overflows uint16
         self._cos2_min = np.float32(math.cos(math.radians(params.max_incidence_deg)) ** 2)
         self._cols = (np.arange(w) / s).astype(np.float32)
+        self._gauss = _gauss_lut()
+        lateral = _lateral_offsets(float(params.lateral_sigma_px)) if params.lateral_sigma_px > 0 else None
+        if lateral is not None and not (lateral[0].any() or lateral[1].any()):
+            lateral = None  # jitter too small to move a pixel
+        self._n_bits = (2 if lateral is not None else 1) * h * w
+        self.backend = resolve_backend(backend)
+        log.debug("Kinect sensor model for %d × %d px: %s backend", w, h, self.backend)
+        if self.backend == "numba":
+            consts = (
+                *(intrinsics.fx**2, intrinsics.fy**2, self._k_disp, params.z_min_m, self._cos2_min),
+                *(self._sig_scale, self._dq_min, params.sigma_angle_m, params.sigma_z0_m),
+                *(params.sigma_quad_m, params.sigma_base_m),
+            )
+            ws = IncidenceWorkspace(intrinsics, 1)
+            right = params.projector_side == "right"
+            self._fast = CompiledFrame(load_kernels(), ws, self._cols, consts, right, self._gauss, lateral)
+            return
         self._rows = rows = min(int(band_rows), h)
         self._inc = IncidenceWorkspace(intrinsics, rows)
         self._z = np.empty((h, w), np.float32)
@@ -213,10 +248,9 @@ class KinectDepthSimulator:
         self._f = [np.empty((rows, w), np.float32) for _ in range(4)]
         self._i = [np.empty((rows, w), np.int32) for _ in range(2)]
         self._b = [np.empty((rows, w), bool) for _ in range(2)]
-        self._gauss = _gauss_lut()
         r = 0
-        if params.lateral_sigma_px > 0:
-            dv, du = _lateral_offsets(float(params.lateral_sigma_px))
+        if lateral is not None:
+            dv, du = lateral
             r = int(max(np.abs(dv).max(), np.abs(du).max()))
             wp = w + 2 * r
             self._lateral = (dv * wp + du).astype(np.intp)
@@ -258,16 +292,18 @@ class KinectDepthSimulator:
             )
         if z_in.dtype.kind != "f":
             raise InvalidInputError(f"depth_m must be a float array in metres, got dtype {z_in.dtype}")
+        bits = rng.bit_generator.random_raw((self._n_bits + 3) // 4).view(np.uint16)
+        p = self.params
+        z_hi = min(p.z_max_m, far_eff)
+        if self.backend == "numba":
+            k = self._k_mm if dtype is np.uint16 else self._k_m
+            return self._fast(z_in, bits, far_eff, z_hi, k, np.empty((h, w), dtype))
         if z_in.dtype == np.float32 and z_in.flags.c_contiguous:
             z = z_in
         else:
             z = self._z
             np.copyto(z, z_in, casting="same_kind")
         n = h * w
-        n_bits = 2 * n if self._r else n
-        bits = rng.bit_generator.random_raw((n_bits + 3) // 4).view(np.uint16)
-        p = self.params
-        z_hi = min(p.z_max_m, far_eff)
         if dtype not in self._pads:
             self._pads[dtype] = np.zeros(self._pads[np.uint16].shape, dtype)
         pad = self._pads[dtype]
@@ -353,6 +389,7 @@ def simulate_kinect_depth(
     rng: np.random.Generator,
     params: KinectV1Params = KINECT_V1_PARAMS,
     far: float | None = None,
+    backend: Backend | None = None,
 ) -> np.ndarray:
     """What a Kinect v1 reports for an ideal depth image.
 
@@ -364,6 +401,7 @@ def simulate_kinect_depth(
         params: sensor parameters, :data:`KINECT_V1_PARAMS` by default.
         far: the renderer's far plane in metres (MuJoCo: ``model.vis.map.zfar * model.stat.extent``);
             depths within 0.1 % of it are no hit.
+        backend: ``"auto"``, ``"numpy"`` or ``"numba"`` (see :class:`KinectDepthSimulator`).
 
     Returns:
         (H, W) uint16 depth in millimetres, 0 = no reading.
@@ -371,4 +409,4 @@ def simulate_kinect_depth(
     For a stream of frames, build one :class:`KinectDepthSimulator` and call it: this function builds
     one per call.
     """
-    return KinectDepthSimulator(intrinsics, params)(depth_m, rng, far=far)
+    return KinectDepthSimulator(intrinsics, params, backend=backend)(depth_m, rng, far=far)

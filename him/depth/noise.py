@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -58,7 +57,8 @@ from him._validation import check_positive
 from him.depth._kernels import BACKENDS, Backend, CompiledFrame, load_kernels, resolve_backend
 from him.depth.camera import CameraIntrinsics
 from him.depth.incidence import IncidenceWorkspace
-from him.depth.shadow import ProjectorSide, check_projector_side, shadow_from_disparity
+from him.depth.kinect_v1 import KINECT_V1_PARAMS, KinectV1Params, depth_step, quantize_depth, sigma_z
+from him.depth.shadow import shadow_from_disparity
 from him.errors import InvalidInputError
 
 __all__ = [
@@ -76,84 +76,6 @@ log = logging.getLogger(__name__)
 
 _FAR_TOLERANCE = 1e-3
 _N_LUT = 65536
-
-
-@dataclass(frozen=True)
-class KinectV1Params:
-    """Parameters of the Kinect v1 depth sensor model; the defaults describe the Kinect v1.
-
-    Attributes:
-        baseline_m: projector–camera baseline, metres (7.5 cm).
-        disparity_step_px: disparity resolution, pixels (1/8 px sub-pixel steps).
-        sigma_base_m, sigma_quad_m, sigma_z0_m: Nguyen et al.'s axial term
-            ``sigma_base_m + sigma_quad_m (z − sigma_z0_m)²`` (m, m/m², m).
-        sigma_angle_m: coefficient of their angle term ``sigma_angle_m/√z · θ²/(π/2 − θ)²`` (m·√m).
-        lateral_sigma_px: lateral noise, pixels per axis (0 disables it; at most 5).
-        z_min_m, z_max_m: working range, metres (readings up to 65.535 m fit uint16 mm).
-        max_incidence_deg: no reading above this angle between camera ray and normal, in (0, 90).
-        projector_side: ``"right"`` (+x, the Kinect v1: shadows left of objects) or ``"left"``.
-    """
-
-    baseline_m: float = 0.075
-    disparity_step_px: float = 1 / 8
-    sigma_base_m: float = 0.0012
-    sigma_quad_m: float = 0.0019
-    sigma_z0_m: float = 0.4
-    sigma_angle_m: float = 0.0001
-    lateral_sigma_px: float = 0.8
-    z_min_m: float = 0.4
-    z_max_m: float = 4.0
-    max_incidence_deg: float = 80.0
-    projector_side: ProjectorSide = "right"
-
-    def __post_init__(self) -> None:
-        for name in ("baseline_m", "disparity_step_px", "z_min_m", "z_max_m"):
-            check_positive(getattr(self, name), name)
-        for name in ("sigma_base_m", "sigma_quad_m", "sigma_z0_m", "sigma_angle_m", "lateral_sigma_px"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise InvalidInputError(f"{name} must be a finite number ≥ 0, got {v!r}")
-        if self.lateral_sigma_px > 5:
-            raise InvalidInputError(f"lateral_sigma_px must be ≤ 5 px, got {self.lateral_sigma_px!r}")
-        if not self.z_min_m < self.z_max_m <= 65.535:
-            raise InvalidInputError(
-                f"need z_min_m < z_max_m ≤ 65.535 m, got z_min_m={self.z_min_m!r}, z_max_m={self.z_max_m!r}"
-            )
-        a = self.max_incidence_deg
-        if not (isinstance(a, (int, float)) and 0 < a < 90):
-            raise InvalidInputError(f"max_incidence_deg must be in (0, 90), got {a!r}")
-        check_projector_side(self.projector_side)
-
-
-KINECT_V1_PARAMS = KinectV1Params()
-"""The Kinect v1 (b = 7.5 cm, 1/8 px disparity, Nguyen et al.'s σz, 0.8 px lateral, 0.4–4 m, 80°)."""
-
-
-def sigma_z(
-    z_m: npt.ArrayLike, theta_rad: npt.ArrayLike = 0.0, params: KinectV1Params = KINECT_V1_PARAMS
-) -> np.ndarray:
-    """Nguyen et al.'s axial standard deviation σz(z, θ) in metres (float64, broadcast shape)."""
-    z = np.asarray(z_m, dtype=np.float64)
-    t = np.asarray(theta_rad, dtype=np.float64)
-    with np.errstate(divide="ignore"):
-        angle = params.sigma_angle_m / np.sqrt(z) * t**2 / (np.pi / 2 - t) ** 2
-    return params.sigma_base_m + params.sigma_quad_m * (z - params.sigma_z0_m) ** 2 + angle
-
-
-def depth_step(z_m: npt.ArrayLike, focal_px: float, params: KinectV1Params = KINECT_V1_PARAMS) -> np.ndarray:
-    """Local depth quantisation step ``Δ = z² · step / (f · b)`` in metres (z²/(8 f b) for the Kinect)."""
-    z = np.asarray(z_m, dtype=np.float64)
-    return z**2 * params.disparity_step_px / (check_positive(focal_px, "focal_px") * params.baseline_m)
-
-
-def quantize_depth(
-    z_m: npt.ArrayLike, focal_px: float, params: KinectV1Params = KINECT_V1_PARAMS
-) -> np.ndarray:
-    """Depth rounded on the disparity grid: ``f·b / (round(f·b / (z · step)) · step)``, metres, float64."""
-    z = np.asarray(z_m, dtype=np.float64)
-    fb = check_positive(focal_px, "focal_px") * params.baseline_m
-    with np.errstate(divide="ignore"):
-        return fb / (np.rint(fb / (z * params.disparity_step_px)) * params.disparity_step_px)
 
 
 @lru_cache(maxsize=1)

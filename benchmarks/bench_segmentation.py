@@ -182,7 +182,7 @@ def synthetic(dataset: Path, quick: bool) -> None:
         per_subject[f"subject {rec.subject_id}"] = scores
         tqdm.write(
             f"subject {rec.subject_id}: Eq. 12 threshold {thr['eq12_unclipped']:.1f} µV unclipped, "
-            f"{thr['eq12']:.1f} µV after the 30–100 µV clip"
+            f"{thr['eq12']:.1f} µV after the clip (30–100 µV per channel × √C)"
         )
         del x
     print(

@@ -174,3 +174,16 @@ def test_errors():
         calibrate_threshold(np.zeros((1, 2)), 4000.0)
     with pytest.raises(InvalidInputError, match=r"clip_uV must be \(low, high\)"):
         calibrate_threshold(np.zeros((10, 2)), 4000.0, clip_uV=(100.0, 30.0))
+
+
+def test_threshold_clip_scales_with_channels_and_can_be_disabled():
+    fs = 100.0
+    flat = np.full((100, 16), 0.5)  # sum 8 µV: raw Eq. 12 threshold 8/3 µV
+    assert calibrate_threshold(flat, fs) == pytest.approx(30.0 * 4)  # 30 µV per channel × √16
+    assert calibrate_threshold(flat, fs, clip_uV=None) == pytest.approx(8.0 / 3)
+    loud = np.full((100, 4), 200.0)  # sum 800 µV: raw 266.7, above 100 × √4
+    assert calibrate_threshold(loud, fs) == pytest.approx(200.0)
+    x = _recording(200.0, 8, 20.0, seed=1)
+    assert segment(x, 200.0, clip_uV=None) == segment(
+        x, 200.0, threshold_uV=calibrate_threshold(x, 200.0, clip_uV=None)
+    )

@@ -38,6 +38,7 @@ __all__ = [
     "TrialMotion",
     "perform",
     "plan_session",
+    "pose_scene",
     "simulate_session",
     "wrist_pose",
 ]
@@ -146,7 +147,7 @@ def perform(
     return TrialMotion(prim, t, q, err, obj)
 
 
-def _pose_frame(hand: HandModel, q: np.ndarray, object_name: str, object_pose: np.ndarray | None) -> None:
+def pose_scene(hand: HandModel, q: np.ndarray, object_name: str, object_pose: np.ndarray | None) -> None:
     """Set the hand to ``q`` and the trial's object to its palm-frame pose; park the other objects."""
     hand.set_q(q, forward=False)
     if object_pose is None:
@@ -214,7 +215,7 @@ def simulate_session(protocol: Protocol, subject_id: int, seed: int) -> Recordin
                 w = x - i
                 q = (1 - w) * motion.q[i] + w * motion.q[i + 1]
                 pose = motion.primitive.object_pose(np.array([ft]))
-                _pose_frame(hand, q, obj_name, None if pose is None else pose[0])
+                pose_scene(hand, q, obj_name, None if pose is None else pose[0])
                 crop = camera.render_crop(hand.data, size=protocol.crop_size, rgb=protocol.store_rgb)
                 depth.append(crop.depth_mm)
                 if protocol.store_rgb:

@@ -17,7 +17,7 @@ import numpy as np
 
 from him.data import atomic_file
 from him.motions import MOTIONS, get_motion
-from teleop.demonstrator import _pose_frame, perform
+from teleop.demonstrator import perform, pose_scene
 from teleop.hand import REFERENCE_HAND_LENGTH, HandModel
 from teleop.ik import FingertipIK
 from teleop.kinect import KinectCamera
@@ -42,7 +42,7 @@ def motion_snapshots(
             trial = perform(hand, ik, m.id)
             i = min(int(phase * (len(trial.t) - 1)), len(trial.t) - 1)
             pose = trial.primitive.object_pose(trial.t[i : i + 1])
-            _pose_frame(hand, trial.q[i], m.object, None if pose is None else pose[0])
+            pose_scene(hand, trial.q[i], m.object, None if pose is None else pose[0])
             frame = camera.render(hand.data, rgb=True)
             crop = camera.render_crop(hand.data, rgb=False)
             out.append((m.id, frame.rgb, frame.depth_mm, crop.depth_mm))

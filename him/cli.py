@@ -13,7 +13,7 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import entry_points
 
-from him import __version__, cli_recognition
+from him import __version__, recognition_cli
 from him.errors import HimError
 from him.motions import MOTIONS
 
@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-v, -vv)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _register_motions(sub)
-    cli_recognition.register(sub)
+    recognition_cli.register(sub)
     for ep in sorted(entry_points(group="him.commands"), key=lambda e: e.name):
         try:
             register = ep.load()

@@ -186,7 +186,7 @@ def test_markdown_sets_paper_beside_ours() -> None:
 def _cli(argv: list[str]) -> int:
     import argparse
 
-    from him.cli_recognition import register
+    from him.recognition_cli import register
 
     parser = argparse.ArgumentParser(prog="him")
     register(parser.add_subparsers(dest="command"))

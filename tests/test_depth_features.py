@@ -232,3 +232,90 @@ def test_real_asl_depth_frames_depth_only() -> None:
             assert 0.6 < r.segmentation.depth_ref_m < 1.0  # the hands are about 0.7–0.9 m away
     assert valid / len(files) >= 0.95
     assert centre_in_mask == valid
+
+
+def _reference_disc_fractions(mask: np.ndarray, contour: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Eq. 22 by whole-window filtering: one cv2.filter2D per disc, sampled bilinearly (frozen copy)."""
+    pts = np.asarray(contour, dtype=np.int64).reshape(-1, 2)
+    margin = int(np.ceil(radii.max())) + 2
+    h, w = mask.shape
+    c0, r0 = max(int(pts[:, 0].min()) - margin, 0), max(int(pts[:, 1].min()) - margin, 0)
+    c1, r1 = min(int(pts[:, 0].max()) + margin + 1, w), min(int(pts[:, 1].max()) + margin + 1, h)
+    sub = np.pad(mask[r0:r1, c0:c1].astype(np.float32), 1)
+    u, v = pts[:, 0] - c0 + 1, pts[:, 1] - r0 + 1
+    smooth = cv2.GaussianBlur(sub, (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
+    gu = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
+    gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
+    norm = np.hypot(gu, gv)
+    scale = np.divide(0.5, norm, out=np.zeros_like(norm), where=norm > 1e-6)
+    su, sv = u - gu * scale, v - gv * scale
+    iu, iv = np.floor(su).astype(np.int64), np.floor(sv).astype(np.int64)
+    a, b = su - iu, sv - iv
+    out = np.empty((radii.size, pts.shape[0]))
+    for k, r in enumerate(radii):
+        n = int(np.ceil(r + 0.5))
+        y, x = np.mgrid[-n : n + 1, -n : n + 1]
+        disc = np.clip(np.float32(r + 0.5) - np.hypot(x, y).astype(np.float32), 0.0, 1.0)
+        f = cv2.filter2D(sub, cv2.CV_32F, disc / disc.sum(), borderType=cv2.BORDER_CONSTANT)
+        out[k] = (
+            f[iv, iu] * ((1 - a) * (1 - b))
+            + f[iv, iu + 1] * (a * (1 - b))
+            + f[iv + 1, iu] * ((1 - a) * b)
+            + f[iv + 1, iu + 1] * (a * b)
+        )
+    return np.clip(out, 0.0, 1.0)
+
+
+def _assert_same_as_reference(depth: np.ndarray, rgb: np.ndarray | None, k: CameraIntrinsics) -> None:
+    p = KinectFeatureParams()
+    r = kinect_features(depth, rgb, k, p)
+    if not r.valid:
+        return
+    seg = r.segmentation
+    contour = hand_contour(seg.mask)
+    radii = metric_radius_px(p.radii_m, seg.depth_hand_m, k.fx)
+    fr_ref = _reference_disc_fractions(seg.mask, contour, radii)
+    fr = contour_disc_fractions(seg.mask, contour, radii)
+    np.testing.assert_allclose(fr, fr_ref, rtol=0, atol=1e-6)
+    dist = distance_features(contour, seg.center, p.n_sectors, p.alignment)
+    expected = np.concatenate([dist, curvature_features(fr_ref, p.n_bins).ravel()])
+    assert np.array_equal(r.vector, expected)
+
+
+def test_sparse_disc_sums_match_whole_window_filtering() -> None:
+    rng = np.random.default_rng(7)
+    k = CameraIntrinsics(200, 200, 580.0, 580.0, 99.5, 99.5)
+    depth, rgb = synthetic_hand()
+    _assert_same_as_reference(depth, rgb, k)
+    _assert_same_as_reference(np.rot90(depth).copy(), None, k)
+    _assert_same_as_reference(_disc_depth(25), None, k)
+    for _ in range(6):  # random hands at random depths, some leaving the crop
+        m = np.zeros((200, 200), np.uint8)
+        cx, cy = rng.integers(40, 160, size=2)
+        cv2.ellipse(m, (int(cx), int(cy)), tuple(int(a) for a in rng.integers(15, 45, 2)), 0, 0, 360, 1, -1)
+        for _ in range(5):
+            ang, length = rng.uniform(0, 2 * np.pi), rng.uniform(30, 90)
+            end = (int(cx + length * np.cos(ang)), int(cy + length * np.sin(ang)))
+            cv2.line(m, (int(cx), int(cy)), end, 1, int(rng.integers(5, 13)))
+        z = rng.uniform(500, 1100)
+        _assert_same_as_reference(np.where(m > 0, z, z + 300).astype(np.uint16), None, k)
+    # The border of a mask touching the frame counts as not-hand for the discs as well.
+    m = np.zeros((60, 80), bool)
+    m[10:, :50] = True
+    c = hand_contour(m)
+    radii = np.array([2.0, 7.5, 19.3])
+    np.testing.assert_allclose(
+        contour_disc_fractions(m, c, radii), _reference_disc_fractions(m, c, radii), rtol=0, atol=1e-6
+    )
+
+
+@pytest.mark.real_data
+def test_real_asl_frames_match_whole_window_filtering() -> None:
+    if not ASL_DIR.is_dir():
+        pytest.skip(f"real ASL Kinect depth frames not found at {ASL_DIR}")
+    files = sorted(ASL_DIR.glob("*/depth_*.png"))
+    assert len(files) == 480
+    for f in files:
+        d = cv2.imread(str(f), cv2.IMREAD_UNCHANGED)
+        k = CameraIntrinsics(d.shape[1], d.shape[0], 580.0, 580.0, (d.shape[1] - 1) / 2, (d.shape[0] - 1) / 2)
+        _assert_same_as_reference(d, None, k)

@@ -17,9 +17,9 @@ it is left to the classifier, which sees the unaligned histogram.
 radii from 0.5 cm to 3 cm) the radius in pixels is ``r_px = r_m · fx / z`` with ``z`` the median depth
 of the hand. ``V(x_i, u)`` is the fraction of the disc ``B_u(x_i)`` covered by the hand mask (Eq. 22
 with ``M`` the binary hand mask: a straight edge gives 0.5, a convex tip less, a concave gap more). It
-is computed with one filter per radius (the mask convolved with a normalised, anti-aliased disc kernel)
-sampled at the contour points. Contour pixels lie half a pixel inside the true edge, which would bias a
-straight edge to 0.5 + O(1/r); the filter response is therefore sampled bilinearly half a pixel along
+is the mask weighted by a normalised, anti-aliased disc kernel, summed at the contour points
+(:mod:`him.depth.curvature`). Contour pixels lie half a pixel inside the true edge, which would bias a
+straight edge to 0.5 + O(1/r); the disc sums are therefore sampled bilinearly half a pixel along
 the outward normal (from the gradient of the lightly smoothed mask), where a straight edge gives 0.5.
 ``[0, 1]`` is cut into ``n_bins`` equal bins ``((b−1)/N, b/N]`` (Eq. 23; a value of exactly 0 goes to
 the first bin) and ``f_{b,u}`` is the count of contour points in bin ``b`` for radius ``u`` divided by
@@ -34,7 +34,6 @@ gives ``valid=False`` and a zero vector (never NaN) so that a classifier pipelin
 
 from __future__ import annotations
 
-import functools
 import logging
 from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
@@ -44,6 +43,7 @@ import numpy as np
 import numpy.typing as npt
 
 from him.depth.camera import CameraIntrinsics
+from him.depth.curvature import contour_disc_fractions, curvature_features, metric_radius_px
 from him.depth.segment import HandSegmentation, SegmentationParams, segment_hand
 from him.errors import InvalidInputError
 
@@ -136,13 +136,6 @@ def feature_names(params: KinectFeatureParams | None = None) -> list[str]:
     return names
 
 
-def metric_radius_px(radius_m: npt.ArrayLike, depth_m: float, fx: float) -> np.ndarray:
-    """Pinhole size of a metric radius at depth ``depth_m``: ``r_px = r_m · fx / depth_m`` (pixels)."""
-    if not (np.isfinite(depth_m) and depth_m > 0):
-        raise InvalidInputError(f"depth_m must be finite and > 0, got {depth_m!r}")
-    return np.asarray(radius_m, dtype=np.float64) * float(fx) / float(depth_m)
-
-
 def hand_contour(mask: npt.ArrayLike) -> np.ndarray:
     """The largest external contour of a (H, W) bool mask, (n, 2) int (u, v); (0, 2) if the mask is empty."""
     m = np.asarray(mask)
@@ -182,88 +175,6 @@ def distance_features(
     q = np.floor(np.mod(theta, 2 * np.pi) / width).astype(np.int64) % n_sectors
     np.maximum.at(out, q, d)
     return out / d.max()
-
-
-@functools.lru_cache(maxsize=64)
-def _radius_grid(n: int) -> np.ndarray:
-    """(2n + 1, 2n + 1) float32 distances of the pixel centres to the centre pixel."""
-    y, x = np.mgrid[-n : n + 1, -n : n + 1]
-    return np.hypot(x, y).astype(np.float32)
-
-
-def _disc_kernel(radius_px: float) -> np.ndarray:
-    """Anti-aliased disc of radius ``radius_px`` (pixel coverage ≈ clip(r + 0.5 − ρ, 0, 1)), sum 1."""
-    k = np.clip(np.float32(radius_px + 0.5) - _radius_grid(int(np.ceil(radius_px + 0.5))), 0.0, 1.0)
-    return k / k.sum()
-
-
-def _bilinear_weights(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Corner indices and weights of bilinear sampling at float (u, v), all corners assumed inside."""
-    u0, v0 = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
-    a, b = u - u0, v - v0
-    return u0, v0, (1 - a) * (1 - b), a * (1 - b), (1 - a) * b, a * b
-
-
-def contour_disc_fractions(
-    mask: npt.ArrayLike, contour: npt.ArrayLike, radii_px: npt.ArrayLike
-) -> np.ndarray:
-    """Eq. 22: fraction of each disc ``B_u(x_i)`` inside ``mask``, (U, n) float64 in [0, 1].
-
-    Args:
-        mask: (H, W) bool hand mask.
-        contour: (n, 2) int contour points (u, v) of the mask.
-        radii_px: (U,) disc radii in pixels, > 0.
-    """
-    m = np.asarray(mask)
-    if m.ndim != 2:
-        raise InvalidInputError(f"mask must be a 2-D (H, W) image, got shape {m.shape}")
-    pts = np.asarray(contour, dtype=np.int64).reshape(-1, 2)
-    radii = np.atleast_1d(np.asarray(radii_px, dtype=np.float64))
-    if radii.ndim != 1 or not np.all(np.isfinite(radii)) or np.any(radii <= 0):
-        raise InvalidInputError(f"radii_px must be finite radii > 0, got {radii_px!r}")
-    if pts.shape[0] == 0:
-        return np.zeros((radii.size, 0))
-    if pts.min() < 0 or pts[:, 0].max() >= m.shape[1] or pts[:, 1].max() >= m.shape[0]:
-        raise InvalidInputError(
-            f"contour points must lie inside the {m.shape} mask, got u in [{pts[:, 0].min()}, "
-            f"{pts[:, 0].max()}], v in [{pts[:, 1].min()}, {pts[:, 1].max()}]"
-        )
-    # The window around the contour with the largest disc as margin, clipped to the frame (the filter
-    # cost grows with its area) and padded with one not-hand pixel so that every bilinear corner of a
-    # sample half a pixel outside the frame exists; outside the frame counts as not-hand.
-    margin = int(np.ceil(radii.max())) + 2
-    h, w = m.shape
-    c0, r0 = max(int(pts[:, 0].min()) - margin, 0), max(int(pts[:, 1].min()) - margin, 0)
-    c1, r1 = min(int(pts[:, 0].max()) + margin + 1, w), min(int(pts[:, 1].max()) + margin + 1, h)
-    sub = np.pad(m[r0:r1, c0:c1].astype(np.float32), 1)
-    c0, r0 = c0 - 1, r0 - 1
-    u, v = pts[:, 0] - c0, pts[:, 1] - r0
-    smooth = cv2.GaussianBlur(sub, (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
-    gu = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
-    gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
-    norm = np.hypot(gu, gv)
-    scale = np.divide(0.5, norm, out=np.zeros_like(norm), where=norm > 1e-6)
-    # The mask gradient points into the hand, so the outward half-pixel step is against it.
-    iu, iv, w00, w10, w01, w11 = _bilinear_weights(u - gu * scale, v - gv * scale)
-    out = np.empty((radii.size, pts.shape[0]))
-    for k, r in enumerate(radii):
-        f = cv2.filter2D(sub, cv2.CV_32F, _disc_kernel(r), borderType=cv2.BORDER_CONSTANT)
-        out[k] = f[iv, iu] * w00 + f[iv, iu + 1] * w10 + f[iv + 1, iu] * w01 + f[iv + 1, iu + 1] * w11
-    return np.clip(out, 0.0, 1.0)
-
-
-def curvature_features(fractions: npt.ArrayLike, n_bins: int = 11) -> np.ndarray:
-    """Eq. 23–24: (U, n) disc fractions → (U, n_bins) histogram rows, each normalised by ``|O| = n``."""
-    f = np.asarray(fractions, dtype=np.float64)
-    if f.ndim != 2:
-        raise InvalidInputError(f"fractions must be a 2-D (U, n) array, got shape {f.shape}")
-    out = np.zeros((f.shape[0], int(n_bins)))
-    if f.shape[1] == 0:
-        return out
-    b = np.clip(np.ceil(f * n_bins).astype(np.int64), 1, n_bins) - 1
-    for u in range(f.shape[0]):
-        out[u] = np.bincount(b[u], minlength=n_bins)
-    return out / f.shape[1]
 
 
 def kinect_features(

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -169,3 +170,34 @@ def test_bad_inputs(hand):
         sample(p, 0)
     with pytest.raises(InvalidInputError, match=r"t contains nan"):
         p.targets([0.0, np.nan])
+
+
+def _thumb_finger_pairs(model) -> list[tuple[int, int]]:
+    def geoms(prefixes):
+        return [
+            g
+            for g in range(model.ngeom)
+            if model.geom_contype[g] and model.body(model.geom_bodyid[g]).name.startswith(prefixes)
+        ]
+
+    return list(itertools.product(geoms(("thumb",)), geoms(("index", "middle", "ring", "little"))))
+
+
+@pytest.mark.parametrize("name", MOTION_NAMES)
+def test_thumb_never_enters_the_fingers(prims, hand, ik, name):
+    """Tracked kinematically, the thumb's capsules stay clear of every finger's capsules: the object
+    lies between them, so the primitive never asks the thumb into the finger geometry."""
+    model = hand.model
+    data = mujoco.MjData(model)
+    pairs = _thumb_finger_pairs(model)
+    _, targets, _ = sample(prims[name], 100.0)
+    ik.reset()
+    closest = np.inf
+    for k, x in enumerate(targets):
+        q = ik.step(x).q
+        if k % 4:
+            continue
+        data.qpos[hand.qpos_adr] = q[hand.qpos_adr]
+        mujoco.mj_kinematics(model, data)
+        closest = min(closest, min(mujoco.mj_geomDistance(model, data, a, b, 0.01, None) for a, b in pairs))
+    assert closest > -2e-4, f"{name}: thumb and finger capsules overlap by {-closest * 1e3:.1f} mm"

@@ -83,6 +83,8 @@ MAX_ACCEL = 15.0
 """Default bound on each fingertip target's acceleration, m/s² (see the module docstring)."""
 MAX_BLEND_DEPTH = 8
 """Most cross-fades nested inside one another before the oldest is frozen."""
+LOOKAHEAD = 32
+"""Ticks a running primitive is evaluated ahead in one batch (see ``_Run``)."""
 _ALL = np.ones(5, dtype=bool)
 
 
@@ -116,15 +118,38 @@ class _Pose:
 
 
 class _Run:
-    """One execution of a primitive started at ``t0``."""
+    """One execution of a primitive started at ``t0``.
+
+    Control ticks come at a steady rate, and a primitive costs about as much to evaluate at
+    :data:`LOOKAHEAD` times as at one, so :meth:`value` evaluates it ahead on the grid the calls follow
+    (the step between the last two) and answers later calls that fall on that grid from the batch. A
+    call off the grid (within 1e-9 of a step) starts a new batch there, so every value is the
+    primitive's own at the requested time.
+    """
 
     def __init__(self, primitive: Primitive, label: int, t0: float) -> None:
         self.primitive, self.label, self.t0 = primitive, label, t0
         self.end = t0 + primitive.duration
         self.mask = primitive.finger_mask
+        self._prev: float | None = None
+        self._base, self._step, self._batch = 0.0, 0.0, np.empty((0, 5, 3))
 
     def value(self, t: float) -> np.ndarray:
-        return self.primitive.targets(np.array([t - self.t0]))[0]
+        r = t - self.t0
+        h, n = self._step, len(self._batch)
+        if n and h > 0.0:
+            j = round((r - self._base) / h)
+            if 0 <= j < n and abs(self._base + j * h - r) <= 1e-9 * h:
+                self._prev = r
+                return self._batch[j]
+        h = r - self._prev if self._prev is not None else 0.0
+        self._prev = r
+        if h <= 0.0:
+            self._batch = np.empty((0, 5, 3))
+            return self.primitive.targets(np.array([r]))[0]
+        self._base, self._step = r, h
+        self._batch = self.primitive.targets(r + h * np.arange(LOOKAHEAD))
+        return self._batch[0]
 
     def phase(self, t: float) -> float:
         return float(np.clip((t - self.t0) / self.primitive.duration, 0.0, 1.0))

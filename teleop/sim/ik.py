@@ -40,6 +40,15 @@ logger = logging.getLogger(__name__)
 _LIMITED_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 
 
+def _fixed_in_world(model: mujoco.MjModel, body: int) -> bool:
+    """True if nothing moves ``body`` relative to the world: no joint on it or above it, no mocap."""
+    while body > 0:
+        if model.body_jntnum[body] > 0 or model.body_mocapid[body] >= 0:
+            return False
+        body = int(model.body_parentid[body])
+    return True
+
+
 class IKResult(NamedTuple):
     """Outcome of one IK step or solve.
 
@@ -156,8 +165,15 @@ class FingertipIK:
         self._root_id = model.body(root).id
         self.rest_q = self._default_rest() if rest_q is None else self._check_q(rest_q, "rest_q")
         self.configuration = mink.Configuration(model, self.rest_q)
-        self.tasks = [
-            mink.RelativeFrameTask(
+        # A palm fixed in the world (no joint or mocap above it) lets each target be set in the world
+        # frame once, which saves the palm's Jacobian in every task; a moving palm needs relative tasks.
+        self._fixed_root = _fixed_in_world(model, self._root_id)
+        self.tasks: list[mink.FrameTask] | list[mink.RelativeFrameTask] = [
+            mink.FrameTask(
+                s, "site", position_cost=self.position_cost, orientation_cost=0.0, lm_damping=lm_damping
+            )
+            if self._fixed_root
+            else mink.RelativeFrameTask(
                 s,
                 "site",
                 root,
@@ -261,15 +277,22 @@ class FingertipIK:
 
     # -- IK ----------------------------------------------------------------------------------------
     def _set_targets(self, targets: np.ndarray, active: np.ndarray) -> list[mink.Task]:
+        # The orientation costs nothing, so each target keeps its tip's current orientation.
         d = self.configuration.data
-        r_rel = d.xmat[self._root_id].reshape(3, 3).T @ d.site_xmat[self._site_ids].reshape(-1, 3, 3)
+        r_root = d.xmat[self._root_id].reshape(3, 3)
+        r_tip = d.site_xmat[self._site_ids].reshape(-1, 3, 3)
         tasks: list[mink.Task] = []
         for i in np.flatnonzero(active).tolist():
             pose = np.empty(7)
-            mujoco.mju_mat2Quat(pose[:4], r_rel[i].ravel())
-            pose[4:] = targets[i]
             task = self.tasks[i]
-            task.transform_target_to_root = mink.SE3(wxyz_xyz=pose)  # fresh array: no copy needed
+            if self._fixed_root:
+                mujoco.mju_mat2Quat(pose[:4], r_tip[i].ravel())
+                pose[4:] = d.xpos[self._root_id] + r_root @ targets[i]
+                task.transform_target_to_world = mink.SE3(wxyz_xyz=pose)  # type: ignore[union-attr]
+            else:
+                mujoco.mju_mat2Quat(pose[:4], (r_root.T @ r_tip[i]).ravel())
+                pose[4:] = targets[i]
+                task.transform_target_to_root = mink.SE3(wxyz_xyz=pose)  # type: ignore[union-attr]
             tasks.append(task)
         tasks.append(self.posture_task)
         return tasks

@@ -46,6 +46,7 @@ _BAD_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADCTRL,
 )
+_BAD_IDS = np.array([int(w) for w in _BAD_WARNINGS])
 _ONE_DOF = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 
 
@@ -106,10 +107,9 @@ def step_checked(
     count = check_count(n, "n (the number of steps)")
     m, d = model, data
     joints = limited_joints(m) if joints is None else joints
-    before = [d.warning[w].number for w in _BAD_WARNINGS]
-    for _ in range(count):
-        mujoco.mj_step(m, d)
-    after = [d.warning[w].number for w in _BAD_WARNINGS]
+    before = d.warning.number[_BAD_IDS]
+    mujoco.mj_step(m, d, count)
+    after = d.warning.number[_BAD_IDS]
     hint = f"lower the time step (now {m.opt.timestep:g} s) or the actuator gains"
     for what, x, joint_of in (("qpos", d.qpos, m.jnt_qposadr), ("qvel", d.qvel, m.jnt_dofadr)):
         bad = np.flatnonzero(~np.isfinite(x))

@@ -1,0 +1,477 @@
+"""One motion performed on its physical object by one hand: :class:`ManipulationTask`.
+
+The task's model is the hand (:class:`teleop.manip.scene.SceneHand`: the described hand, resized,
+palm fixed palm-up in the world) plus the motion's object (:mod:`teleop.manip.objects`) with the
+contact settings of :mod:`teleop.manip.contact`. Controls are the hand's position-actuator targets;
+the physics runs ``substeps = physics_hz / control_hz`` checked steps per control tick
+(:func:`teleop.sim.physics.step_checked`: a MuJoCo warning or a non-finite state raises
+:class:`him.errors.SimulationError`). The demonstrated fingertip and object paths
+(:class:`teleop.manip.demo.Demonstration`) are the reference of the expert and of the success
+criteria (:mod:`teleop.manip.success`).
+
+Randomisation in :meth:`ManipulationTask.reset` (``rng`` given; none without it):
+
+- hand joints: rest posture + N(0, :data:`JOINT_NOISE`) rad, clipped to the joint ranges;
+- free object: start position + U(±:data:`POS_NOISE`) m per axis, orientation turned by
+  U(±:data:`ANGLE_NOISE`) rad about a random axis;
+- jointed object: its joint + U(±:data:`ANGLE_NOISE`) rad (hinge, screw) or U(±:data:`POS_NOISE`) m
+  (slide).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from him._validation import check_positive, format_choices
+from him.errors import InvalidInputError
+from him.motions import Motion, get_motion
+from teleop.hands.description import HandDescription, resolve_hand
+from teleop.hands.sim_hand import VIEW_CAMERA
+from teleop.manip.contact import apply_options
+from teleop.manip.demo import Demonstration
+from teleop.manip.grip import compliance, grip_targets
+from teleop.manip.objects import OBJECT_BODY, OBJECT_HOLDER, WELD, ObjectPlan, add_object, plan_object
+from teleop.manip.pads import Pad, add_pad_sites, find_pads
+from teleop.manip.scene import PALM_POS, SceneHand, check_scale, palm_matrix
+from teleop.manip.success import (
+    DROP_DIST,
+    EJECT_DIST,
+    EJECT_SPEED,
+    PENETRATION_MAX,
+    SuccessReport,
+    evaluate,
+)
+from teleop.sim.ik import FingertipIK
+from teleop.sim.physics import check_timestep, limited_joints, step_checked
+from teleop.sim.validation import as_float_array
+
+__all__ = ["ANGLE_NOISE", "JOINT_NOISE", "POS_NOISE", "REACH_TOL", "ManipulationTask"]
+
+JOINT_NOISE = 0.02
+POS_NOISE = 0.001
+ANGLE_NOISE = np.deg2rad(3.0)
+REACH_TOL = 0.02
+"""Largest fingertip error (m) of the IK at the grasp for the object's grip to count as reachable."""
+
+
+def _check_motion(motion: object) -> Motion:
+    if isinstance(motion, Motion):
+        return motion
+    if isinstance(motion, (bool, float)) or not isinstance(motion, (int, np.integer, str)):
+        raise InvalidInputError(f"motion must be a motion id 0-9 or a name, got {motion!r}")
+    return get_motion(int(motion) if isinstance(motion, np.integer) else motion)
+
+
+class ManipulationTask:
+    """One motion performed on its physical object by one hand, at a fixed physics and control rate.
+
+    Args:
+        hand: ``"human"``, ``"robot"``, the path of a hand ``.toml`` or a :class:`HandDescription`.
+        motion: motion id 0–9 or name (:func:`him.motions.get_motion`).
+        hand_scale: uniform size factor of the hand, 0.85–1.15: every length of its model (module
+            :mod:`teleop.manip.scene`) and of its demonstration; the object keeps its real size.
+        physics_hz: physics rate, Hz (time step within :data:`teleop.sim.physics.TIMESTEP_RANGE`).
+        control_hz: control rate, Hz; ``physics_hz / control_hz`` must be an integer.
+        settle_s: seconds simulated after the primitive ends.
+
+    Raises:
+        InvalidInputError: an unknown motion or hand (the message lists the valid ones), a bad rate,
+            scale or ``settle_s``, or a hand whose fingertips cannot reach the object's grip (the
+            message names the finger(s) and the distance).
+
+    Attributes:
+        model, data: the MuJoCo model (hand + object) and its data.
+        motion, hand_name, n_joints, n_act, ctrl_low, ctrl_high, tip_names, control_dt, substeps,
+        duration, episode_s, camera: as named (all fixed at construction).
+        hand: the :class:`SceneHand` of ``model``; ``ik_hand`` the same hand without the object (for IK).
+        demo: the :class:`Demonstration`; ``object_plan`` the object's :class:`ObjectPlan`.
+        expert_targets: (n_ticks + 1, n_tips, 3) the grip strategy's fingertip targets at the ticks
+            ``k · control_dt`` (:mod:`teleop.manip.grip`); ``expert_weights`` (n_ticks + 1, n_tips)
+            how much of each target is the grip (and follows the object).
+    """
+
+    def __init__(
+        self,
+        hand: str | Path | HandDescription = "human",
+        motion: int | str | Motion = 0,
+        *,
+        hand_scale: float = 1.0,
+        physics_hz: float = 500.0,
+        control_hz: float = 100.0,
+        settle_s: float = 0.5,
+    ) -> None:
+        self.motion = _check_motion(motion)
+        desc = resolve_hand(hand)
+        scale = check_scale(hand_scale)
+        physics_hz = check_positive(physics_hz, "physics_hz")
+        control_hz = check_positive(control_hz, "control_hz")
+        ts = check_timestep(1.0 / physics_hz, "1 / physics_hz")
+        ratio = physics_hz / control_hz
+        if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+            raise InvalidInputError(
+                f"physics_hz / control_hz must be a whole number >= 1, got {physics_hz:g} / {control_hz:g}"
+            )
+        settle = (
+            float(settle_s) if isinstance(settle_s, (int, float)) and not isinstance(settle_s, bool) else -1.0
+        )
+        if not (np.isfinite(settle) and settle >= 0):
+            raise InvalidInputError(f"settle_s must be a number of seconds >= 0, got {settle_s!r}")
+        self.substeps = round(ratio)
+        self.control_dt = 1.0 / control_hz
+        self.pads: tuple[Pad, ...] = find_pads(SceneHand(desc, scale=scale))
+        self.ik_hand = SceneHand(desc, scale=scale, extras=lambda spec: add_pad_sites(spec, self.pads))
+        self.hand_name = desc.name
+        self.demo = Demonstration(self.ik_hand, self.motion)
+        self.object_plan: ObjectPlan = plan_object(self.demo)
+        self.duration = self.demo.duration
+        self.episode_s = self.duration + settle
+
+        idle = self._idle_bodies()
+
+        def extras(spec: mujoco.MjSpec) -> None:
+            apply_options(spec, ts)
+            add_object(spec, self.object_plan)
+            for body in idle:
+                spec.add_exclude(bodyname1=OBJECT_BODY, bodyname2=body)
+
+        self.hand = SceneHand(desc, scale=scale, extras=extras, video=True, timestep=ts)
+        self.model: mujoco.MjModel = self.hand.model
+        self.data: mujoco.MjData = self.hand.data
+        self._check_reach()
+        self._layout()
+        self.reset()
+
+    # -- construction ------------------------------------------------------------------------------
+    def _idle_bodies(self) -> list[str]:
+        """The hand's bodies outside the palm and the chains of the fingers that perform the motion."""
+        m = self.ik_hand.model
+        palm = m.body(self.ik_hand.palm_body).id
+        keep = {0, palm}
+        b = palm
+        while b > 0:
+            b = int(m.body_parentid[b])
+            keep.add(b)
+        for i in np.flatnonzero(self.demo.active):
+            b = int(m.site_bodyid[m.site(self.ik_hand.tip_sites[i]).id])
+            while b not in keep:
+                keep.add(b)
+                b = int(m.body_parentid[b])
+        # a palm frame added as a child body of the palm body belongs to the palm
+        return [
+            m.body(b).name
+            for b in range(1, m.nbody)
+            if b not in keep and m.body(b).name != self.ik_hand.palm_body
+        ]
+
+    def make_pad_ik(self) -> FingertipIK:
+        """A :class:`FingertipIK` on :attr:`ik_hand` placing the pad centres (:mod:`teleop.manip.pads`)."""
+        h = self.ik_hand
+        return FingertipIK(
+            h.model, tip_sites=tuple(p.site for p in self.pads), root=h.palm_body, dt=self.control_dt,
+            rest_q=h.rest_q,
+        )  # fmt: skip
+
+    def pad_targets(self, ik: FingertipIK, k: int, follow: np.ndarray | None = None) -> np.ndarray:
+        """The pad-centre targets of tick ``k`` at ``ik``'s posture: (n_tips, 3) palm frame, m.
+
+        The plain retargeted site targets are moved to the pad centres at the current posture and
+        blended with the grip's targets (:attr:`expert_targets`, :attr:`expert_weights`);
+        ``follow`` (3,) m shifts the grip's part with the object.
+        """
+        k = min(max(int(k), 0), len(self.expert_targets) - 1)
+        d = ik.configuration.data
+        r_palm = d.xmat[self._ik_palm].reshape(3, 3)
+        r_tip = d.xmat[self._ik_tip_bodies].reshape(-1, 3, 3)
+        off = np.einsum("ji,njk,nk->ni", r_palm, r_tip, self._pad_offsets)
+        plain = self.expert_plain[k] - off
+        w = self.expert_weights[k][:, None]
+        grip = self.expert_targets[k] if follow is None else self.expert_targets[k] + follow
+        return plain + w * (grip - plain)
+
+    def _check_reach(self) -> None:
+        h, demo = self.ik_hand, self.demo
+        m = h.model
+        self._ik_palm = m.body(h.palm_body).id
+        self._ik_tip_bodies = np.array([m.body(p.body).id for p in self.pads])
+        self._pad_offsets = np.array([p.offset for p in self.pads])
+        n = int(np.ceil(self.episode_s / self.control_dt - 1e-9))
+        t = np.arange(n + 1) * self.control_dt
+        self.expert_plain = demo.tips(t)
+        ik = self.make_pad_ik()
+        k = round(demo.t_grip / self.control_dt)
+        plain = ik.solve(self.expert_plain[k], h.rest_q, max_iters=50)
+        comp = compliance(h, plain.q, tuple(p.site for p in self.pads))
+        weight = np.zeros(3)
+        if self.object_plan.kind == "free":  # gravity in the palm frame, carried by the pads
+            mass = float(self.model.body_subtreemass[self.model.body(OBJECT_BODY).id])
+            weight = -mass * (self.model.opt.gravity @ palm_matrix())
+        radii = np.array([p.radius for p in self.pads])
+        self.expert_targets, self.expert_weights = grip_targets(
+            demo, self.object_plan, radii, t, comp=comp, load=weight
+        )
+        ik.reset(h.rest_q)
+        for _ in range(300):
+            ik.step(self.pad_targets(ik, k))
+        err = np.linalg.norm(ik.tip_positions() - self.pad_targets(ik, k), axis=1)
+        far = demo.active & (err > REACH_TOL)
+        if far.any():
+            fingers = [h.fingers[i] for i in np.flatnonzero(far)]
+            dist = ", ".join(f"{f} {1e3 * e:.1f} mm" for f, e in zip(fingers, err[far], strict=True))
+            raise InvalidInputError(
+                f"hand {self.hand_name!r} cannot reach the {self.motion.object}'s grip in motion "
+                f"{self.motion.name!r}: fingertip(s) {format_choices(fingers)} stay away from their grip "
+                f"points ({dist}; allowed {1e3 * REACH_TOL:g} mm); check the hand's size, fingertips and "
+                "palm frame in its description"
+            )
+
+    def _layout(self) -> None:
+        m, h = self.model, self.hand
+        self.n_joints = len(self.ik_hand.joint_names)
+        self._nq, self._nv = self.ik_hand.model.nq, self.ik_hand.model.nv
+        self._qadr = h.qpos_adr[: self.n_joints]
+        self._dadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.ik_hand.joint_names], dtype=int)
+        self._act = h.actuator_ids
+        self.n_act = len(self._act)
+        self.ctrl_low = h.ctrl_range[:, 0].astype(np.float64).copy()
+        self.ctrl_high = h.ctrl_range[:, 1].astype(np.float64).copy()
+        self.tip_names = tuple(h.tip_sites)
+        self.camera = VIEW_CAMERA
+        self._body = m.body(OBJECT_BODY).id
+        self._palm = m.body(h.palm_body).id
+        self._obj_geoms = np.flatnonzero(m.geom_bodyid == self._body)
+        self._weld = m.equality(WELD).id if self.object_plan.kind == "free" else -1
+        self._mocap = int(m.body_mocapid[m.body(OBJECT_HOLDER).id]) if self._weld >= 0 else -1
+        j = int(m.body_jntadr[self._body])
+        self._obj_qadr = int(m.jnt_qposadr[j])
+        self._obj_dadr = int(m.jnt_dofadr[j])
+        self._limited = limited_joints(m)
+        self._rest_ctrl = h.ctrl_from_q(h.rest_q)
+        t = np.arange(int(np.ceil(self.episode_s / self.control_dt - 1e-9)) + 1) * self.control_dt
+        self._demo_t = t
+        self._demo_pose = self.demo.object(t)
+        self._demo_value = self._joint_value_of(self._demo_pose)
+
+    def _joint_value_of(self, poses: np.ndarray) -> np.ndarray | None:
+        """The demonstrated joint value (hinge rad / slide m) of object poses (n, 7), None if free."""
+        plan = self.object_plan
+        if plan.kind == "free":
+            return None
+        q0 = poses[0, 3:]
+        axis = np.empty(3)
+        mujoco.mju_rotVecQuat(axis, plan.axis, q0)
+        if plan.kind == "slide":
+            return (poses[:, :3] - poses[0, :3]) @ axis
+        inv = np.empty(4)
+        mujoco.mju_negQuat(inv, q0)
+        out = np.empty(len(poses))
+        for k, q in enumerate(poses[:, 3:]):
+            rel = np.empty(4)
+            mujoco.mju_mulQuat(rel, q, inv)
+            out[k] = 2.0 * np.arctan2(rel[1:] @ axis, rel[0])
+        if plan.name == "thread":  # rolled without slipping: demonstrated arc over the thread's radius
+            out *= 0.01 * self.demo.human_size * self.demo.scale / plan.radius
+        return out
+
+    # -- episode -----------------------------------------------------------------------------------
+    def reset(self, rng: np.random.Generator | None = None) -> None:
+        """t = 0, hand at rest, object at its start pose (module docstring for the randomisation).
+
+        Raises:
+            InvalidInputError: ``rng`` is neither ``None`` nor a ``numpy.random.Generator``.
+        """
+        if rng is not None and not isinstance(rng, np.random.Generator):
+            raise InvalidInputError(f"rng must be a numpy.random.Generator or None, got {type(rng).__name__}")
+        m, d, h = self.model, self.data, self.hand
+        mujoco.mj_resetData(m, d)
+        q = h.rest_q.copy()
+        if rng is not None:
+            q[self._qadr] += rng.normal(0.0, JOINT_NOISE, self.n_joints)
+        q[self._qadr] = np.clip(
+            q[self._qadr], h.joint_range[: self.n_joints, 0], h.joint_range[: self.n_joints, 1]
+        )
+        d.qpos[: self._nq] = q[: self._nq]
+        d.ctrl[self._act] = np.clip(h.ctrl_from_q(q), self.ctrl_low, self.ctrl_high)
+        plan = self.object_plan
+        if plan.kind == "free":
+            pos, quat = m.body_pos[self._body].copy(), m.body_quat[self._body].copy()
+            if rng is not None:
+                pos += rng.uniform(-POS_NOISE, POS_NOISE, 3)
+                axis = rng.normal(size=3)
+                dq = np.empty(4)
+                mujoco.mju_axisAngle2Quat(
+                    dq, axis / np.linalg.norm(axis), rng.uniform(-ANGLE_NOISE, ANGLE_NOISE)
+                )
+                mujoco.mju_mulQuat(quat, dq, quat.copy())
+            d.qpos[self._obj_qadr : self._obj_qadr + 3] = pos
+            d.qpos[self._obj_qadr + 3 : self._obj_qadr + 7] = quat
+            d.mocap_pos[self._mocap], d.mocap_quat[self._mocap] = pos, quat
+            d.eq_active[self._weld] = 1
+        elif rng is not None:
+            noise = POS_NOISE if plan.kind == "slide" else ANGLE_NOISE
+            d.qpos[self._obj_qadr] = rng.uniform(-noise, noise)
+            if plan.kind == "screw":
+                d.qpos[self._obj_qadr + 1] = d.qpos[self._obj_qadr] * m.eq_data[0, 1]
+        mujoco.mj_forward(m, d)
+        self._hist_t: list[float] = []
+        self._hist_pos: list[np.ndarray] = []
+        self._hist_val: list[float] = []
+        self._failure: str | None = None
+        self._max_pen = 0.0
+        self._record()
+
+    @property
+    def t(self) -> float:
+        """Seconds since the last reset."""
+        return float(self.data.time)
+
+    def step(self, ctrl: npt.ArrayLike) -> None:
+        """Advance one control tick with actuator targets ``ctrl`` (n_act,) rad, clipped to the ranges.
+
+        Raises:
+            InvalidInputError: ``ctrl`` of the wrong shape or not finite (the message names the actuator).
+            SimulationError: the physics became unstable (:func:`teleop.sim.physics.step_checked`).
+        """
+        a = as_float_array(ctrl, "ctrl")
+        if a.shape != (self.n_act,):
+            raise InvalidInputError(
+                f"ctrl must have shape ({self.n_act},), one target per actuator; got {a.shape}"
+            )
+        bad = np.flatnonzero(~np.isfinite(a))
+        if bad.size:
+            raise InvalidInputError(
+                f"ctrl has {a[bad[0]]} for actuator {self.hand.actuators[bad[0]]!r}; must be finite"
+            )
+        self.data.ctrl[self._act] = np.clip(a, self.ctrl_low, self.ctrl_high)
+        if self._weld >= 0 and self.data.eq_active[self._weld] and self.t >= self.demo.t_grip - 1e-9:
+            self.data.eq_active[self._weld] = 0
+        step_checked(self.model, self.data, self.substeps, joints=self._limited)
+        self._record()
+
+    def _record(self) -> None:
+        pose = self.object_pose()
+        self._hist_t.append(self.t)
+        self._hist_pos.append(pose[:3])
+        if self.object_plan.kind != "free":
+            self._hist_val.append(float(self.data.qpos[self._obj_qadr]))
+        if self.demo.t_grip <= self.t <= self.demo.t_release:
+            self._max_pen = max(self._max_pen, self._penetration())
+        if self._failure is None:
+            self._failure = self.failed()
+
+    def _penetration(self) -> float:
+        d = self.data
+        if d.ncon == 0:
+            return 0.0
+        geom = d.contact.geom
+        mine = np.isin(geom, self._obj_geoms).any(axis=1)
+        return float(max(0.0, -d.contact.dist[mine].min(initial=0.0)))
+
+    # -- observations ------------------------------------------------------------------------------
+    def joint_pos(self) -> np.ndarray:
+        """The hand's 1-dof joint positions, (n_joints,) rad (m for slides)."""
+        return self.data.qpos[self._qadr].copy()
+
+    def joint_vel(self) -> np.ndarray:
+        """The hand's 1-dof joint velocities, (n_joints,) rad/s."""
+        return self.data.qvel[self._dadr].copy()
+
+    def tips_palm(self) -> np.ndarray:
+        """Fingertip positions, (n_tips, 3) palm frame, m (order :attr:`tip_names`)."""
+        return self.hand.tip_positions_palm()
+
+    def _palm_frame(self) -> tuple[np.ndarray, np.ndarray]:
+        d = self.data
+        return d.xpos[self._palm], d.xmat[self._palm].reshape(3, 3)
+
+    def object_pose(self) -> np.ndarray:
+        """The object's body pose, (7,) palm frame: position m + quaternion (w, x, y, z)."""
+        d = self.data
+        p, r = self._palm_frame()
+        out = np.empty(7)
+        out[:3] = (d.xpos[self._body] - p) @ r
+        inv = np.empty(4)
+        mujoco.mju_negQuat(inv, d.xquat[self._palm])
+        mujoco.mju_mulQuat(out[3:], inv, d.xquat[self._body])
+        return out
+
+    def object_velocity(self) -> np.ndarray:
+        """The object's velocity at its body origin, (6,) palm frame: linear m/s, angular rad/s."""
+        v = np.empty(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._body, v, 0)
+        _, r = self._palm_frame()
+        return np.concatenate([v[3:] @ r, v[:3] @ r])
+
+    def target_tips(self, t: npt.ArrayLike) -> np.ndarray:
+        """The demonstrated (retargeted) fingertip path at times ``t`` (n,) s: (n, n_tips, 3) m."""
+        return self.demo.tips(t)
+
+    def target_object(self, t: npt.ArrayLike) -> np.ndarray:
+        """The demonstrated object path at times ``t`` (n,) s: (n, 7) palm frame."""
+        return self.demo.object(t)
+
+    def demo_object_pose(self, k: int) -> np.ndarray:
+        """The demonstrated object pose at control tick ``k`` (clipped to the episode), (7,) palm frame."""
+        return self._demo_pose[min(max(int(k), 0), len(self._demo_pose) - 1)].copy()
+
+    def phase(self) -> float:
+        """``t / duration`` clipped to [0, 1]."""
+        return float(np.clip(self.t / self.duration, 0.0, 1.0))
+
+    # -- outcome -----------------------------------------------------------------------------------
+    def failed(self) -> str | None:
+        """``"dropped"``, ``"ejected"`` or ``"penetration"`` now (:mod:`teleop.manip.success`), else None."""
+        pose = self.object_pose()
+        speed = float(np.linalg.norm(self.object_velocity()[:3]))
+        if speed > EJECT_SPEED or np.linalg.norm(pose[:3]) > EJECT_DIST * self.ik_hand.length_m:
+            return "ejected"
+        if self.object_plan.kind == "free":
+            below = self.data.xpos[self._body][2] < PALM_POS[2] - DROP_DIST
+            t, demo = self.t, self.demo
+            k = min(round(t / self.control_dt), len(self._demo_t) - 1)
+            lost = np.linalg.norm(pose[:3] - self._demo_pose[k, :3]) > DROP_DIST * demo.scale
+            if demo.t_grip <= t <= demo.t_release and (below or lost):
+                return "dropped"
+        if self.demo.t_grip <= self.t <= self.demo.t_release and self._penetration() > PENETRATION_MAX:
+            return "penetration"
+        return None
+
+    def success(self) -> SuccessReport:
+        """The object-centred criterion on the history since the last reset (:mod:`teleop.manip.success`)."""
+        t = np.array(self._hist_t)
+        k = np.minimum(np.round(t / self.control_dt).astype(int), len(self._demo_t) - 1)
+        value = np.array(self._hist_val) if self._hist_val else None
+        demo_value = None if self._demo_value is None else self._demo_value[k]
+        return evaluate(
+            self.motion.name, t, np.array(self._hist_pos), value, self._demo_pose[k, :3], demo_value,
+            (self.demo.t_grip, self.demo.t_release), scale=self.demo.scale, failure=self._failure,
+            max_penetration=self._max_pen,
+        )  # fmt: skip
+
+    # -- hand state --------------------------------------------------------------------------------
+    def hand_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The hand's (qpos (nq_hand,), qvel (nv_hand,), ctrl (n_act,)) copies."""
+        d = self.data
+        return d.qpos[: self._nq].copy(), d.qvel[: self._nv].copy(), d.ctrl[self._act].copy()
+
+    def set_hand_state(self, qpos: npt.ArrayLike, qvel: npt.ArrayLike, ctrl: npt.ArrayLike) -> None:
+        """Set the hand's state from :meth:`hand_state` of a task on the same hand.
+
+        Raises:
+            InvalidInputError: wrong shapes or non-finite values.
+        """
+        parts = []
+        for name, v, n in (("qpos", qpos, self._nq), ("qvel", qvel, self._nv), ("ctrl", ctrl, self.n_act)):
+            a = as_float_array(v, name)
+            if a.shape != (n,) or not np.all(np.isfinite(a)):
+                raise InvalidInputError(
+                    f"{name} must be ({n},) finite numbers (this hand's), got shape {a.shape}"
+                )
+            parts.append(a)
+        d = self.data
+        d.qpos[: self._nq], d.qvel[: self._nv] = parts[0], parts[1]
+        d.ctrl[self._act] = np.clip(parts[2], self.ctrl_low, self.ctrl_high)
+        mujoco.mj_forward(self.model, d)

@@ -1,7 +1,8 @@
 """Forearm muscle model: the extrinsic hand muscles, their joint actions and their place in the ring.
 
-The 16-electrode ring of :mod:`him.emg.synth` sits around the proximal third of the right forearm, where
-the bellies of the extrinsic finger and thumb muscles and of the wrist muscles lie. Each
+The ring of 16 bipolar electrode pairs of :mod:`him.emg.synth` (see :mod:`him.emg.electrodes`) sits
+around the proximal third of the right forearm, where the bellies of the extrinsic finger and thumb
+muscles and of the wrist muscles lie. Each
 :class:`Muscle` has
 
 * **joint actions**: signed weights on the canonical joints (:data:`him.joints.CANONICAL_JOINTS`) it
@@ -11,7 +12,9 @@ the bellies of the extrinsic finger and thumb muscles and of the wrist muscles l
   juncturae tendinum), so one finger's movement also activates its neighbours a little.
 * **stabilisation**: wrist muscles (FCR, FCU, ECRL, ECRB, ECU) cross no finger joint; they co-contract
   with the summed finger effort to hold the wrist (wrist extensors mainly with finger flexion, wrist
-  flexors mainly with finger extension).
+  flexors mainly with finger extension). Brachioradialis (BR), the superficial muscle of the radial
+  border in the proximal forearm, crosses no wrist or finger joint either; it steadies the forearm and
+  joins in gripping, so it is modelled as a stabiliser too.
 * **ring position**: the angle of the muscle belly in the forearm cross-section, degrees, measured from
   the volar midline towards the radial side (0 = volar, 90 = radial, 180 = dorsal, -90 = ulnar), and
   its depth below the skin in mm (skin and fat excluded; the subject's fat layer is added).
@@ -29,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from him.emg.electrodes import INTER_ELECTRODE_MM, LENGTH_CONSTANT_MM, bipolar_pickup
+from him.errors import InvalidInputError
 from him.joints import CANONICAL_JOINTS
 from him.motions import FINGERS
 
@@ -119,7 +124,7 @@ def _finger_muscles() -> list[Muscle]:
 
 
 def _thumb_and_wrist_muscles() -> list[Muscle]:
-    """Extrinsic thumb muscles (FPL, APL, EPL, EPB) and the wrist stabilisers."""
+    """Extrinsic thumb muscles (FPL, APL, EPL, EPB), the wrist stabilisers and brachioradialis."""
     return [
         Muscle("FPL", (("thumb_ip", 1.0), ("thumb_mcp", 0.8), ("thumb_cmc_flex", 0.4)), (0, 0), 45.0, 17.0),
         Muscle("APL", (("thumb_cmc_abd", 0.6), ("thumb_cmc_flex", -0.5)), (0, 0), 115.0, 11.0),
@@ -142,11 +147,12 @@ def _thumb_and_wrist_muscles() -> list[Muscle]:
         Muscle("ECRL", (), (0.30, 0.10), 105.0, 5.0),
         Muscle("ECRB", (), (0.50, 0.15), 130.0, 6.0),
         Muscle("ECU", (), (0.35, 0.15), -130.0, 5.0),
+        Muscle("BR", (), (0.25, 0.15), 80.0, 4.0),
     ]
 
 
 MUSCLES: tuple[Muscle, ...] = (*_finger_muscles(), *_thumb_and_wrist_muscles())
-"""The 23 modelled forearm muscles and compartments, finger muscles first, wrist stabilisers last."""
+"""The 24 modelled forearm muscles and compartments, finger muscles first, stabilisers last."""
 
 MUSCLE_NAMES: tuple[str, ...] = tuple(m.name for m in MUSCLES)
 
@@ -241,32 +247,48 @@ def ring_gains(
     fat_mm: float,
     angle_offsets_rad: np.ndarray | None = None,
     muscles: Sequence[Muscle] = MUSCLES,
-    space_constant_mm: float = 10.0,
+    length_constant_mm: float = LENGTH_CONSTANT_MM,
+    inter_electrode_mm: float = INTER_ELECTRODE_MM,
 ) -> np.ndarray:
-    """Electrode-ring mixing matrix from muscle sources to channels.
+    """Gains from muscle sources to the bipolar channels of an electrode ring.
 
-    Electrodes sit evenly around the forearm, channel 0 on the volar midline and the ring turned by
-    ``rotation_rad`` (radial positive). The gain of muscle ``m`` on electrode ``c`` falls with the
-    straight-line distance ``r`` between the belly centre (at depth ``depth_mm + fat_mm``) and the
-    electrode, ``1 / (1 + (r / λ)²)`` with ``λ = space_constant_mm``: 0.6 for a superficial muscle under
-    the electrode, about 0.25 one electrode away, 0.2 for a deep muscle.
+    The pairs sit evenly around the forearm (radius :data:`FOREARM_RADIUS_MM`), channel 0 on the volar
+    midline and the ring turned by ``rotation_rad`` (radial positive), each pair aligned with the
+    fibres. Muscle ``m``'s gain on channel ``c`` is :func:`him.emg.electrodes.bipolar_pickup` of the
+    straight-line distance through the cross-section between the pair and the belly centre (at depth
+    ``depth_mm + fat_mm`` below the skin). With the nominal constants: 0.6 at 8 mm (a superficial muscle
+    right under the pair), 0.14 at 15 mm, 0.012 at 3 cm (one Myo pod away), nothing across the forearm.
 
     Args:
-        n_channels: number of electrodes in the ring.
+        n_channels: number of bipolar channels in the ring (≥ 1).
         rotation_rad: ring rotation, radians.
-        fat_mm: subcutaneous fat and skin thickness, mm.
+        fat_mm: subcutaneous fat and skin thickness, mm (≥ 0).
         angle_offsets_rad: optional (n_muscles,) per-subject shifts of the muscle angles, radians.
         muscles: the muscle model.
-        space_constant_mm: the distance at which the gain halves, mm.
+        length_constant_mm: length constant λ of the volume conductor, mm (> 0).
+        inter_electrode_mm: distance between the two electrodes of a pair, mm (> 0).
 
     Returns:
-        (n_channels, n_muscles) float64 gains in (0, 1].
+        (n_channels, n_muscles) float64 gains ≥ 0.
+
+    Raises:
+        InvalidInputError: ``n_channels`` < 1, a negative or non-finite ``fat_mm``, ``angle_offsets_rad``
+            of the wrong length, or a constant ≤ 0.
     """
+    if isinstance(n_channels, bool) or not isinstance(n_channels, (int, np.integer)) or n_channels < 1:
+        raise InvalidInputError(f"n_channels must be a positive int, got {n_channels!r}")
+    if not (np.isfinite(fat_mm) and 0.0 <= fat_mm < FOREARM_RADIUS_MM):
+        raise InvalidInputError(f"fat_mm must be within 0–{FOREARM_RADIUS_MM:g} mm, got {fat_mm!r}")
     theta = np.deg2rad([m.angle_deg for m in muscles])
     if angle_offsets_rad is not None:
-        theta = theta + np.asarray(angle_offsets_rad, dtype=np.float64)
-    rho = FOREARM_RADIUS_MM - (np.array([m.depth_mm for m in muscles]) + fat_mm)
+        offsets = np.asarray(angle_offsets_rad, dtype=np.float64)
+        if offsets.shape != theta.shape:
+            raise InvalidInputError(
+                f"angle_offsets_rad has shape {offsets.shape}, expected ({len(theta)},): one per muscle"
+            )
+        theta = theta + offsets
+    rho = np.maximum(FOREARM_RADIUS_MM - (np.array([m.depth_mm for m in muscles]) + fat_mm), 0.0)
     psi = 2.0 * np.pi * np.arange(n_channels) / n_channels + rotation_rad
     delta = psi[:, None] - theta[None, :]
     r2 = FOREARM_RADIUS_MM**2 + rho[None, :] ** 2 - 2.0 * FOREARM_RADIUS_MM * rho[None, :] * np.cos(delta)
-    return 1.0 / (1.0 + np.maximum(r2, 0.0) / space_constant_mm**2)
+    return bipolar_pickup(np.sqrt(np.maximum(r2, 0.0)), inter_electrode_mm, length_constant_mm)

@@ -3,23 +3,31 @@
 Difficulty presets (spreads between subjects; "sd" is a standard deviation, "log-sd" that of the
 natural logarithm, a range ``a–b`` is uniform):
 
-========================  ===========  ===========  ===========  =========================================
-parameter                 easy         default      hard         meaning
-========================  ===========  ===========  ===========  =========================================
-ring_rotation_sd_deg      5            15           30           ring placement about the forearm axis
-muscle_angle_sd_deg       2            5            8            anatomy: muscle position in the ring
-channel_gain_log_sd       0.10         0.20         0.30         electrode contact per channel
-muscle_gain_log_sd        0.15         0.30         0.40         muscle size / strength per muscle
-fat_mm                    2–4          2–7          2–10         skin + fat layer (blurs and attenuates)
-spectral_scale            0.95–1.05    0.88–1.12    0.87–1.15    conduction velocity (shifts the spectrum)
-effort_scale              0.9–1.1      0.8–1.25     0.65–1.5     activation per unit of kinematic demand
-co_contraction            0.10–0.20    0.15–0.35    0.25–0.50    antagonist share of the agonist's demand
-tone                      0.003        0.003–0.005  0.004–0.0055 baseline activation, fraction of MVC
-repetition_variability    0.10         0.22         0.32         log-sd of per-repetition muscle gains
-thermal_noise_uV          1.8–2.2      1.6–2.5      2.0–3.0      amplifier + electrode noise (in band), µV
-mains_uV                  0.3–1.0      0.5–2.5      1.0–3.0      mean 50 Hz amplitude per channel, µV
-wander_uV                 0.5–1.0      1.0–2.0      1.5–3.0      slow baseline wander amplitude, µV
-========================  ===========  ===========  ===========  =========================================
+========================  ===========  ===========  =============  =========================================
+parameter                 easy         default      hard           meaning
+========================  ===========  ===========  =============  =========================================
+ring_rotation_sd_deg      5            15           30             ring placement about the forearm axis
+muscle_angle_sd_deg       2            5            8              anatomy: muscle position in the ring
+channel_gain_log_sd       0.10         0.20         0.30           electrode contact per channel
+muscle_gain_log_sd        0.15         0.30         0.40           muscle size / strength per muscle
+fat_mm                    2–4          2–7          2–10           skin + fat layer (blurs and attenuates)
+spectral_scale            0.95–1.05    0.88–1.12    0.87–1.15      conduction velocity (shifts the spectrum)
+effort_scale              0.9–1.1      0.8–1.25     0.65–1.5       activation per unit of kinematic demand
+co_contraction            0.10–0.20    0.15–0.35    0.25–0.50      antagonist share of the agonist's demand
+tone                      1.0e-3       1.0–1.7e-3   1.3–1.8e-3     baseline activation, fraction of MVC
+repetition_variability    0.10         0.22         0.32           log-sd of per-repetition muscle gains
+thermal_noise_uV          1.8–2.2      1.6–2.5      2.0–3.0        amplifier + electrode noise (in band), µV
+mains_uV                  0.3–1.0      0.5–2.5      1.0–3.0        mean 50 Hz amplitude per channel, µV
+wander_uV                 0.5–1.0      1.0–2.0      1.5–3.0        slow baseline wander amplitude, µV
+length_constant_log_sd    0.05         0.10         0.15           volume conductor's length constant λ
+motion_artefact_uV        10–25        25–50        40–80          motion artefact, µV per (activation/s)
+spike_rate_hz             0.003        0.006        0.015          contact spikes per channel per second
+spike_uV                  100          150          250            median contact-spike offset, µV
+========================  ===========  ===========  =============  =========================================
+
+The electrodes are bipolar pairs :data:`him.emg.electrodes.INTER_ELECTRODE_MM` apart for every subject;
+λ is log-normal about :data:`him.emg.electrodes.LENGTH_CONSTANT_MM` (tissue conductivity, fat and
+muscle anatomy differ between people). Artefacts and their rates: :mod:`him.emg.artefacts`.
 
 All subjects share the maximal source amplitude (:data:`EMG_MVC_UV`, µV rms of a muscle at full
 activation under an electrode before the ring gain) up to their muscle gains.
@@ -35,13 +43,18 @@ from typing import Any
 import numpy as np
 
 from him._validation import MAX_EMG_CHANNELS, format_choices
+from him.emg.electrodes import INTER_ELECTRODE_MM, LENGTH_CONSTANT_MM
 from him.emg.muscles import MUSCLES
 from him.errors import InvalidInputError
 
 __all__ = ["DIFFICULTY_PRESETS", "EMG_MVC_UV", "DifficultyPreset", "SubjectModel"]
 
-EMG_MVC_UV = 900.0
-"""Source amplitude of a muscle at full activation, µV rms (before ring gain and muscle gain)."""
+EMG_MVC_UV = 2700.0
+"""Source amplitude of a muscle at full activation, µV rms (before ring gain and muscle gain).
+
+With the bipolar pick-up of :mod:`him.emg.electrodes` (gain 0.6 right over a superficial muscle) a
+muscle at MVC gives about 1.6 mV rms on the channel over it, and a channel carries 20–100 µV rms
+during the in-hand motions (tens of µV, as forearm recordings of fine finger movements do)."""
 
 Range = tuple[float, float]
 
@@ -63,6 +76,10 @@ class DifficultyPreset:
     thermal_noise_uV: Range
     mains_uV: Range
     wander_uV: Range
+    length_constant_log_sd: float
+    motion_artefact_uV: Range
+    spike_rate_hz: float
+    spike_uV: float
 
 
 DIFFICULTY_PRESETS: dict[str, DifficultyPreset] = {
@@ -75,11 +92,15 @@ DIFFICULTY_PRESETS: dict[str, DifficultyPreset] = {
         spectral_scale=(0.95, 1.05),
         effort_scale=(0.9, 1.1),
         co_contraction=(0.10, 0.20),
-        tone=(0.003, 0.003),
+        tone=(0.001, 0.001),
         repetition_variability=0.10,
         thermal_noise_uV=(1.8, 2.2),
         mains_uV=(0.3, 1.0),
         wander_uV=(0.5, 1.0),
+        length_constant_log_sd=0.05,
+        motion_artefact_uV=(10, 25),
+        spike_rate_hz=0.003,
+        spike_uV=100,
     ),
     "default": DifficultyPreset(
         ring_rotation_sd_deg=15,
@@ -90,11 +111,15 @@ DIFFICULTY_PRESETS: dict[str, DifficultyPreset] = {
         spectral_scale=(0.88, 1.12),
         effort_scale=(0.8, 1.25),
         co_contraction=(0.15, 0.35),
-        tone=(0.003, 0.005),
+        tone=(0.001, 0.0017),
         repetition_variability=0.22,
         thermal_noise_uV=(1.6, 2.5),
         mains_uV=(0.5, 2.5),
         wander_uV=(1.0, 2.0),
+        length_constant_log_sd=0.10,
+        motion_artefact_uV=(25, 50),
+        spike_rate_hz=0.006,
+        spike_uV=150,
     ),
     "hard": DifficultyPreset(
         ring_rotation_sd_deg=30,
@@ -105,11 +130,15 @@ DIFFICULTY_PRESETS: dict[str, DifficultyPreset] = {
         spectral_scale=(0.87, 1.15),
         effort_scale=(0.65, 1.5),
         co_contraction=(0.25, 0.50),
-        tone=(0.004, 0.0055),
+        tone=(0.0013, 0.0018),
         repetition_variability=0.32,
         thermal_noise_uV=(2.0, 3.0),
         mains_uV=(1.0, 3.0),
         wander_uV=(1.5, 3.0),
+        length_constant_log_sd=0.15,
+        motion_artefact_uV=(40, 80),
+        spike_rate_hz=0.015,
+        spike_uV=250,
     ),
 }
 """The difficulty presets by name: ``"easy"``, ``"default"``, ``"hard"``."""
@@ -121,6 +150,25 @@ _TUPLE_FIELDS = (
     "muscle_spectral_shift",
     "mains_amplitudes_uV",
     "mains_phases_rad",
+)
+_POSITIVE_FIELDS = (
+    "fat_mm",
+    "spectral_scale",
+    "effort_scale",
+    "variability_time_s",
+    "mains_hz",
+    "inter_electrode_mm",
+    "length_constant_mm",
+)
+_NON_NEGATIVE_FIELDS = (
+    "co_contraction",
+    "tone",
+    "repetition_variability",
+    "thermal_noise_uV",
+    "wander_uV",
+    "motion_artefact_uV",
+    "spike_rate_hz",
+    "spike_uV",
 )
 
 
@@ -151,6 +199,11 @@ class SubjectModel:
         mains_amplitudes_uV: (n_channels,) mains amplitude per channel, µV.
         mains_phases_rad: (n_channels,) mains phase per channel, radians.
         wander_uV: amplitude of the slow baseline wander, µV.
+        inter_electrode_mm: distance between the two electrodes of each bipolar pair, mm (> 0).
+        length_constant_mm: length constant λ of the volume conductor, mm (> 0).
+        motion_artefact_uV: motion artefact per unit of activation per second under a pair, µV (≥ 0).
+        spike_rate_hz: electrode-contact spikes per channel per second (≥ 0).
+        spike_uV: median absolute offset of a contact spike, µV (≥ 0).
     """
 
     subject_id: int
@@ -173,6 +226,11 @@ class SubjectModel:
     mains_amplitudes_uV: tuple[float, ...]
     mains_phases_rad: tuple[float, ...]
     wander_uV: float
+    inter_electrode_mm: float
+    length_constant_mm: float
+    motion_artefact_uV: float
+    spike_rate_hz: float
+    spike_uV: float
 
     def __post_init__(self) -> None:
         _check_count(self.n_channels, "n_channels")
@@ -190,12 +248,15 @@ class SubjectModel:
             got = len(getattr(self, name))
             if got != n:
                 raise InvalidInputError(f"SubjectModel.{name} has {got} values, expected {n}")
-        for name in ("fat_mm", "spectral_scale", "effort_scale", "variability_time_s", "mains_hz"):
+        for name in _POSITIVE_FIELDS:
             if not float(getattr(self, name)) > 0:
                 raise InvalidInputError(f"SubjectModel.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("co_contraction", "tone", "repetition_variability", "thermal_noise_uV", "wander_uV"):
+        for name in _NON_NEGATIVE_FIELDS:
             if not float(getattr(self, name)) >= 0:
                 raise InvalidInputError(f"SubjectModel.{name} must be ≥ 0, got {getattr(self, name)!r}")
+        for name in (*_POSITIVE_FIELDS, *_NON_NEGATIVE_FIELDS):
+            if not np.isfinite(float(getattr(self, name))):
+                raise InvalidInputError(f"SubjectModel.{name} must be finite, got {getattr(self, name)!r}")
         if min(self.channel_gains) <= 0 or min(self.muscle_gains) <= 0:
             raise InvalidInputError("SubjectModel channel_gains and muscle_gains must all be > 0")
 
@@ -263,6 +324,11 @@ class SubjectModel:
             mains_amplitudes_uV=tuple(u(p.mains_uV) * rng.uniform(0.3, 1.7, n_channels)),
             mains_phases_rad=tuple(rng.uniform(0.0, 2.0 * np.pi, n_channels)),
             wander_uV=u(p.wander_uV),
+            inter_electrode_mm=INTER_ELECTRODE_MM,
+            length_constant_mm=float(LENGTH_CONSTANT_MM * np.exp(rng.normal(0.0, p.length_constant_log_sd))),
+            motion_artefact_uV=u(p.motion_artefact_uV),
+            spike_rate_hz=float(p.spike_rate_hz),
+            spike_uV=float(p.spike_uV),
         )
 
     def to_dict(self) -> dict[str, Any]:

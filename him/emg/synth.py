@@ -20,9 +20,13 @@ The generator, step by step:
    variance and amplitude-modulated by ``EMG_MVC_UV × muscle gain × activation``. The white noise is
    uniform (cheaper to draw than normal); the shaping filter sums tens of samples, so the sources are
    Gaussian by the central limit theorem.
-5. **Ring mixing** (:func:`him.emg.muscles.ring_gains`) times per-channel contact gains; thermal noise
-   is added and the sum passes the sensor's 20–450 Hz band-pass (2nd-order Butterworth), then 50 Hz
-   mains (per-channel amplitude and phase) and slow baseline wander (three sinusoids, 0.05–0.5 Hz).
+5. **Volume conduction to bipolar electrodes** (:func:`him.emg.muscles.ring_gains`, physics in
+   :mod:`him.emg.electrodes`): each channel is a bipolar pair whose gain for a muscle falls with the
+   distance through the tissue (length constant λ per subject, inter-electrode distance ``d``), so
+   crosstalk follows from the geometry; times per-channel contact gains. Thermal noise, motion
+   artefacts and electrode-contact spikes (:mod:`him.emg.artefacts`) are added and the sum passes the
+   sensor's 20–450 Hz band-pass (2nd-order Butterworth), then 50 Hz mains (per-channel amplitude and
+   phase) and slow baseline wander (three sinusoids, 0.05–0.5 Hz).
 6. **Quantisation** to int16 counts of :data:`SCALE_UV` µV (±11 mV range, 16 bit), with clipping.
 
 Everything random comes from the caller's :class:`numpy.random.Generator`, in a fixed order and in
@@ -43,6 +47,8 @@ import numpy.typing as npt
 from scipy import signal
 
 from him._validation import check_sampling_rate
+from him.emg.artefacts import add_contact_spikes, contact_spikes, motion_artefact
+from him.emg.electrodes import REFERENCE_GAIN
 from him.emg.muscles import MUSCLES, action_matrices, joint_effort, ring_gains
 from him.emg.subject import EMG_MVC_UV, SubjectModel
 from him.errors import InvalidInputError
@@ -229,7 +235,7 @@ def synthesize_emg(
     act = np.clip(act * np.exp(subject.repetition_variability * z), 0.0, 1.0).astype(np.float32)
     amp = act * (EMG_MVC_UV * np.asarray(subject.muscle_gains, dtype=np.float32))
 
-    counts = _render(amp, fs_joints, n, fs, subject, rng)
+    counts = _render(act, amp, fs_joints, n, fs, subject, rng)
     clipped = int(np.count_nonzero((counts == 32767) | (counts == -32768)))
     if clipped:
         logger.warning("%d samples clipped at the ±%g µV range", clipped, RANGE_UV)
@@ -237,14 +243,21 @@ def synthesize_emg(
 
 
 def _render(
-    amp: np.ndarray, fs_joints: float, n: int, fs: float, subject: SubjectModel, rng: np.random.Generator
+    act: np.ndarray,
+    amp: np.ndarray,
+    fs_joints: float,
+    n: int,
+    fs: float,
+    subject: SubjectModel,
+    rng: np.random.Generator,
 ) -> np.ndarray:
-    """Sources, mixing, noise and quantisation: (n, n_channels) int16 from (k, M) amplitudes in µV."""
+    """Sources, conduction, artefacts, noise and quantisation: (n, n_channels) int16.
+
+    ``act`` is the (k, M) activation and ``amp`` the (k, M) source amplitude in µV, at the joint rate.
+    """
     n_m, n_c = amp.shape[1], subject.n_channels
-    mix = ring_gains(
-        n_c, subject.ring_rotation_rad, subject.fat_mm, np.asarray(subject.muscle_angle_offsets_rad)
-    )
-    mix = (mix * np.asarray(subject.channel_gains)[:, None]).astype(np.float32)
+    gains = _subject_gains(subject)
+    mix = (gains * np.asarray(subject.channel_gains)[:, None]).astype(np.float32)
     scales = subject.spectral_scale * (0.88 + 0.27 * np.asarray(subject.muscle_spectral_shift))
     shapers = [_shaping_sos(fs, round(float(s), 3)) for s in scales]
     zi_src = [np.zeros((sos.shape[0], 2), dtype=np.float32) for sos in shapers]
@@ -255,10 +268,14 @@ def _render(
     mains_p = np.asarray(subject.mains_phases_rad) + rng.uniform(0.0, 2.0 * np.pi)  # call's start phase
     w_freq = rng.uniform(0.05, 0.5, _N_WANDER)
     w_coef = rng.normal(0.0, subject.wander_uV / np.sqrt(_N_WANDER), (n_c, 2 * _N_WANDER))
+    spikes = contact_spikes(n, fs, n_c, subject.spike_rate_hz, subject.spike_uV, rng)
+    artefact = motion_artefact(act, fs_joints, gains, REFERENCE_GAIN, subject.motion_artefact_uV, rng)
 
     k = amp.shape[0]
-    amp_t = np.ascontiguousarray(amp.T)  # (M, k)
-    slope_t = np.ascontiguousarray(np.diff(amp, axis=0, append=amp[-1:]).T)
+    # Source amplitudes (M rows) and motion artefacts (C rows) are interpolated to the EMG rate together.
+    slow = np.concatenate([amp, artefact], axis=1)
+    amp_t = np.ascontiguousarray(slow.T)  # (M + C, k)
+    slope_t = np.ascontiguousarray(np.diff(slow, axis=0, append=slow[-1:]).T)
     basis_hz = np.r_[subject.mains_hz, w_freq]
     coef = np.concatenate(
         [
@@ -276,7 +293,7 @@ def _render(
         t = (start + np.arange(m)) / fs
         pos = np.minimum(t * fs_joints, k - 1)
         i0 = pos.astype(np.int64)
-        env = np.take(slope_t, i0, axis=1)  # linear interpolation of the envelope, (M, m)
+        env = np.take(slope_t, i0, axis=1)  # linear interpolation of envelopes and artefacts, (M + C, m)
         env *= (pos - i0).astype(np.float32)
         env += np.take(amp_t, i0, axis=1)
         # Uniform noise of unit variance: the shaping filters average tens of samples, so the sources
@@ -285,12 +302,14 @@ def _render(
         src -= np.float32(0.5)
         for j, sos in enumerate(shapers):
             src[j], zi_src[j] = signal.sosfilt(sos, src[j], zi=zi_src[j])
-        src *= env
+        src *= env[:n_m]
         x = mix @ src  # (C, m)
         noise = rng.random((n_c, m), dtype=np.float32)
         noise -= np.float32(0.5)
         noise *= thermal_sd
         x += noise
+        x += env[n_m:]
+        add_contact_spikes(x, start, spikes)
         x, zi_band = signal.sosfilt(band, x, axis=1, zi=zi_band)
         ph = (2.0 * np.pi * np.outer(basis_hz, t)) % (2.0 * np.pi)
         ph = ph.astype(np.float32)
@@ -300,6 +319,19 @@ def _render(
         np.clip(x, -32768, 32767, out=x)
         out[start : start + m] = x.T
     return out
+
+
+@functools.lru_cache(maxsize=64)
+def _subject_gains(subject: SubjectModel) -> np.ndarray:
+    """(n_channels, n_muscles) float64 electrode gains of a subject's ring placement and anatomy."""
+    return ring_gains(
+        subject.n_channels,
+        subject.ring_rotation_rad,
+        subject.fat_mm,
+        np.asarray(subject.muscle_angle_offsets_rad),
+        length_constant_mm=subject.length_constant_mm,
+        inter_electrode_mm=subject.inter_electrode_mm,
+    )
 
 
 @functools.lru_cache(maxsize=4)

@@ -1,29 +1,38 @@
-"""The grip strategy: the demonstrated fingertip path bent onto the real object's surface.
+"""The grip strategy: where each pad goes relative to the object, and how hard it presses.
 
 The retargeted fingertip targets (:class:`teleop.manip.demo.Demonstration`) place the hand's
-fingertip *sites* where the human's were, but the hand's pads are not the human's (a robot's fingertip
-sphere, a thicker or thinner finger) and the object keeps its real size when the hand is resized. So,
-for each fingertip that performs the motion and at each control tick:
+fingertip *sites* where the human's were, but the hand's pads are not the human's and the object
+keeps its real size when the hand is resized. :func:`grip_plan` turns the demonstration into, per
+control tick and per fingertip that performs the motion, a target *relative to the object*:
 
-1. the demonstration's own gap ``g`` between the human pad (:data:`teleop.primitives.grips.PAD` × S
-   from the site) and the object's surface is measured along the line from the object's centre to the
-   human fingertip (rays on the object's geoms at its demonstrated pose);
-2. the target of the fingertip's *pad centre* (:mod:`teleop.manip.pads`: the centre of curvature
-   under the site, so that the contact normal passes through the object's centre) is put on the line
-   from the (mapped) object centre to the retargeted fingertip, at the object's surface + the pad's
-   radius + ``scale · g`` − press · w(g): the demonstrated gap is kept, and where the demonstration
-   touches the object (``g`` ≤ 1 mm, w = 1, fading to 0 at 3 mm) the pad is aimed inside the surface,
-   so that the position servos squeeze the object with a force set by their gains and bounded by
-   their ``forcerange``. The press depths of the touching pads are balanced: non-negative least
-   squares on the pads' servo forces (each pad's stiffness along its line from the fingertip's
-   Cartesian compliance, :func:`compliance`) so that they carry the object's weight with no net
-   push, scaled to a mean of :data:`PRESS` and capped at :data:`PRESS_MAX`;
-3. far from the object (``g`` ≥ 25 mm; blended from 10 mm) the plain retargeted target is used.
+1. **Direction.** ``u``: the unit vector from the demonstrated object centre to the retargeted
+   fingertip (palm frame). For a free object held by the thumb against other fingers, the
+   directions are made to oppose (force closure without relying on friction): the opposition axis
+   ``a = unit(u_thumb − mean(u_fingers))`` becomes the thumb's direction and each finger's direction
+   loses the mean of the fingers' components across ``a`` (the fingers keep their spread around
+   ``−a``, their mean lies on it).
+2. **Distance.** ``ρ``: the object's surface along ``u`` (a ray on its geoms at the demonstrated
+   pose) + the pad's radius (:mod:`teleop.manip.pads`: the pad's *centre of curvature* is placed, so
+   that the contact normal runs through the object's centre) + the demonstration's own gap ``g``
+   between the human pad and the object, × scale: a pad that touched the object in the
+   demonstration is placed *on* its surface.
+3. **Press.** A touching pad (``g`` ≤ 1 mm, weight fading to 0 at 3 mm) pushes the object along
+   ``−u`` with a force ``F`` (N), commanded as a joint-torque offset of the position servos
+   (:class:`teleop.manip.expert.GripExpert`: ``Δctrl = K⁻¹ Jᵀ F``): in contact the pad stands at
+   the surface and presses with ``F`` whatever its Cartesian compliance, so a soft direction of the
+   finger does not turn the push sideways. For a free object the pads' forces are balanced (least
+   squares with ``F ≥ 0``) so that they carry the object's weight with no net push, at a mean of
+   :data:`GRIP_FORCE`; a jointed object's fixture takes any net push.
+4. **Blend.** Far from the object (``g`` ≥ 25 mm; blended from 10 mm) the plain retargeted target is
+   used (``near`` weight 0).
 
-The fingers that do not perform the motion follow their retargeted targets.
+The fingers that do not perform the motion follow their retargeted targets. The anchor of the
+targets (where "the object" is at run time) is the expert's business.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -38,19 +47,22 @@ from teleop.primitives.grips import PAD
 __all__ = [
     "GRIP_FORCE",
     "NEAR_MM",
-    "PRESS",
-    "PRESS_MAX",
+    "GripPlan",
+    "balance_forces",
     "compliance",
-    "grip_targets",
+    "grip_plan",
+    "oppose",
     "surface_distance",
 ]
 
-PRESS = 0.004
-"""How far inside the object's surface a touching pad is aimed without a compliance model, metres."""
-PRESS_MAX = 0.010
-"""Deepest a touching pad is aimed inside the object's surface, metres."""
-GRIP_FORCE = 1.0
+GRIP_FORCE = 0.75
 """Mean normal force per touching pad the grip aims at, N."""
+LIFT = 0.004
+"""How far a re-gripping pad is lifted off the object's surface, metres."""
+SLIP_SPEED = 0.02
+"""Demonstrated speed (m/s) of a pad across the object's surface from which it is lifted."""
+LIFT_HOLD_S = 0.05
+"""Seconds a lift starts before and ends after the demonstrated slide."""
 NEAR_MM = (10.0, 25.0)
 """Demonstrated gaps (mm) over which the targets blend from the grip to the plain retargeted ones."""
 _CONTACT_MM = (1.0, 3.0)
@@ -132,80 +144,136 @@ def compliance(hand: SimHand, q: np.ndarray, sites: tuple[str, ...] | None = Non
     return out
 
 
-def _balance(dirs: np.ndarray, stiff: np.ndarray, load: np.ndarray, force: float) -> np.ndarray:
-    """Pad depths (k,) m whose servo forces ``K·δ`` along ``−dirs`` (k, 3) carry ``load`` (3,) N.
+def balance_forces(dirs: np.ndarray, load: np.ndarray, force: float) -> np.ndarray:
+    """Pad forces (k,) N along ``−dirs`` (k, 3) that carry ``load`` (3,) N with a mean of ``force``.
 
-    Least squares with ``δ ≥ 0``: ``Σ wᵢ dᵢ ≈ load`` and a mean normal force ``force`` per pad.
+    Non-negative least squares on ``Σ Fᵢ (−dᵢ) ≈ −load`` and ``mean(F) ≈ force``.
     """
     n = len(dirs)
     lam = 0.3
-    a = np.vstack([dirs.T, lam * np.ones((1, n))])
-    b = np.concatenate([load, [lam * force * n]])
-    w, _ = nnls(a, b)
-    return w / stiff
+    a = np.vstack([-dirs.T, lam * np.ones((1, n))])
+    b = np.concatenate([-np.asarray(load, float), [lam * force * n]])
+    f, _ = nnls(a, b)
+    return f
 
 
-def grip_targets(
+def oppose(dirs: np.ndarray) -> np.ndarray:
+    """Directions (k, 3) with the first (the thumb) opposing the mean of the others (module docstring)."""
+    if len(dirs) < 2:
+        return dirs
+    others = dirs[1:]
+    a = _unit(dirs[0] - others.mean(axis=0))
+    perp = others - np.outer(others @ a, a)
+    out = np.empty_like(dirs)
+    out[0] = a
+    out[1:] = _unit(others - perp.mean(axis=0))
+    # a finger whose direction turned towards the thumb's side is put on the opposition axis
+    out[1:][out[1:] @ a > -0.2] = -a
+    return out
+
+
+@dataclass(frozen=True)
+class GripPlan:
+    """The grip of each control tick, relative to the object (module docstring).
+
+    Attributes:
+        dirs: (n, n_tips, 3) unit, palm frame: from the object's centre towards the pad.
+        rho: (n, n_tips) m: distance of the pad's centre of curvature from the object's centre.
+        near: (n, n_tips) in [0, 1]: weight of the grip target against the plain retargeted one.
+        force: (n, n_tips) N: the normal force a pad presses the object with.
+    """
+
+    dirs: np.ndarray
+    rho: np.ndarray
+    near: np.ndarray
+    force: np.ndarray
+
+
+def grip_plan(
     demo: Demonstration,
     plan: ObjectPlan,
     radii: np.ndarray,
     t: np.ndarray,
     *,
-    comp: np.ndarray | None = None,
     load: np.ndarray | None = None,
     force: float = GRIP_FORCE,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The expert's fingertip targets at times ``t`` (n,) s and how much each follows the object.
+    lift_off: bool = False,
+) -> GripPlan:
+    """The grip at times ``t`` (n,) s (module docstring).
 
     Args:
         demo, plan: the demonstration and its object.
         radii: (n_tips,) m, the pads' radii (:class:`teleop.manip.pads.Pad`).
         t: (n,) s.
-        comp: (n_tips, 3, 3) m/N, the fingertips' compliance (:func:`compliance`); ``None``: every
-            touching pad is aimed :data:`PRESS` inside.
-        load: (3,) N, the force the pads are to carry (the object's weight, palm frame) or ``None``.
+        load: (3,) N, the force the pads are to carry (a free object's weight, palm frame) or ``None``.
         force: mean normal force per touching pad, N.
-
-    Returns:
-        ``(targets, weights)``: (n, n_tips, 3) palm-frame metres, the targets of the pad centres, and
-        (n, n_tips) in [0, 1], the weight of the grip in each target (0: the plain retargeted target,
-        which the caller moves from the site to the pad centre at the current posture).
+        lift_off: lift a pad off the object (by :data:`LIFT`, no press) where it slides over the object
+            in the demonstration (:func:`_lift`), as a finger re-gripping a dial or a pencil does.
     """
     x = demo.tips(t)
     human, hobj, obj = demo.human_tips(t), demo.human_object(t), demo.object(t)
     pad_h = PAD * demo.human_size
-    out = x.copy()
     active = np.flatnonzero(demo.active)
-    n, na = len(t), len(active)
+    n, na, nt = len(t), len(active), x.shape[1]
     gap = np.full((n, na), np.inf)
-    rad = np.zeros((n, na))
-    dirs = _unit(x[:, active] - obj[:, None, :3])
+    dirs = np.zeros((n, nt, 3))
+    dirs[:, active] = _unit(x[:, active] - obj[:, None, :3])
     for j, i in enumerate(active):
         dh = _unit(human[:, i] - hobj[:, :3])
         for k in range(n):
             r_h = surface_distance(plan, hobj[k], dh[k : k + 1])[0]
             gap[k, j] = (np.linalg.norm(human[k, i] - hobj[k, :3]) - r_h - pad_h) * 1e3  # mm
-            if gap[k, j] < NEAR_MM[1]:
-                rad[k, j] = surface_distance(plan, obj[k], dirs[k, j : j + 1])[0]
     w_c = 1.0 - minjerk((gap - _CONTACT_MM[0]) / (_CONTACT_MM[1] - _CONTACT_MM[0]))
     w_n = 1.0 - minjerk((gap - NEAR_MM[0]) / (NEAR_MM[1] - NEAR_MM[0]))
     g = np.zeros(3) if load is None else np.asarray(load, float)
+    free = plan.kind == "free"
+    thumb_first = bool(demo.active[0])
+    rho = np.zeros((n, nt))
+    f_out = np.zeros((n, nt))
     for k in range(n):
         touching = w_c[k] > 1e-3
-        press = np.zeros(na)
-        if comp is not None and touching.sum() >= 2:
-            dk = dirs[k, touching]
-            stiff = 1.0 / np.einsum("ki,kij,kj->k", dk, comp[active[touching]], dk)
-            delta = _balance(dk, stiff, g, force)
-            mean = float(delta.mean())
-            press[touching] = np.minimum(delta * (PRESS / mean), PRESS_MAX) if mean > 0 else PRESS
-        elif touching.any():
-            press[touching] = PRESS
+        idx = active[touching]
+        if free and thumb_first and touching[0] and touching.sum() >= 2:
+            dirs[k, idx] = oppose(dirs[k, idx])
+        if free and touching.sum() >= 2:
+            f_out[k, idx] = balance_forces(dirs[k, idx], g, force) * w_c[k, touching]
+        else:
+            f_out[k, idx] = force * w_c[k, touching]
         for j, i in enumerate(active):
             if w_n[k, j] <= 0:
                 continue
-            rho = rad[k, j] + radii[i] + demo.scale * max(gap[k, j], 0.0) * 1e-3 - press[j] * w_c[k, j]
-            out[k, i] = obj[k, :3] + dirs[k, j] * rho
-    weights = np.zeros(x.shape[:2])
-    weights[:, active] = np.clip(w_n, 0.0, 1.0)
-    return out, weights
+            r_s = surface_distance(plan, obj[k], dirs[k, i : i + 1])[0]
+            rho[k, i] = r_s + radii[i] + demo.scale * max(gap[k, j], 0.0) * 1e-3
+    if lift_off and n > 2:
+        lift = _lift(x[:, active], obj, t)
+        rho[:, active] += LIFT * lift
+        f_out[:, active] *= 1.0 - lift
+    near = np.zeros((n, nt))
+    near[:, active] = np.clip(w_n, 0.0, 1.0)
+    return GripPlan(dirs, rho, near, f_out)
+
+
+def _lift(tips: np.ndarray, obj: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(n, k) in [0, 1]: how far each pad is lifted for sliding over the object in the demonstration.
+
+    The pad's demonstrated position in the demonstrated object's frame; its speed across the line to
+    the object's centre above :data:`SLIP_SPEED` lifts it fully (from half that speed), and the lift
+    is held for :data:`LIFT_HOLD_S` on either side, so the pad leaves before it slides and lands after.
+    """
+    n = tips.shape[0]
+    local = np.empty_like(tips)
+    for j in range(n):
+        r = np.empty(9)
+        mujoco.mju_quat2Mat(r, obj[j, 3:])
+        local[j] = (tips[j] - obj[j, :3]) @ r.reshape(3, 3)
+    v = np.gradient(local, t, axis=0)
+    u = _unit(local)
+    v -= np.sum(v * u, axis=2, keepdims=True) * u
+    speed = np.linalg.norm(v, axis=2)
+    lift = np.clip(2.0 * speed / SLIP_SPEED - 1.0, 0.0, 1.0)
+    hold = max(1, round(LIFT_HOLD_S / max(float(np.median(np.diff(t))), 1e-9)))
+    out = lift.copy()
+    for s in range(1, hold + 1):
+        out[s:] = np.maximum(out[s:], lift[:-s])
+        out[:-s] = np.maximum(out[:-s], lift[s:])
+    return out

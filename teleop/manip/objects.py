@@ -55,6 +55,7 @@ __all__ = [
     "OBJECT_HOLDER",
     "ObjectPlan",
     "add_object",
+    "joint_values",
     "plan_object",
 ]
 
@@ -310,3 +311,28 @@ def _weld_data() -> np.ndarray:
     data = np.zeros(_NEQDATA)
     data[6], data[10] = 1.0, 1.0
     return data
+
+
+def joint_values(plan: ObjectPlan, poses: np.ndarray, demo: Demonstration) -> np.ndarray | None:
+    """The demonstrated joint value (hinge rad / slide m) of object poses (n, 7) palm frame, None if free.
+
+    The thread is rolled without slipping: its angle is the demonstrated one × the demonstrated radius
+    (1 % of the human hand size, × scale) over the thread's radius.
+    """
+    if plan.kind == "free":
+        return None
+    q0 = poses[0, 3:]
+    axis = np.empty(3)
+    mujoco.mju_rotVecQuat(axis, plan.axis, q0)
+    if plan.kind == "slide":
+        return (poses[:, :3] - poses[0, :3]) @ axis
+    inv = np.empty(4)
+    mujoco.mju_negQuat(inv, q0)
+    out = np.empty(len(poses))
+    for k, q in enumerate(poses[:, 3:]):
+        rel = np.empty(4)
+        mujoco.mju_mulQuat(rel, q, inv)
+        out[k] = 2.0 * np.arctan2(rel[1:] @ axis, rel[0])
+    if plan.name == "thread":  # rolled without slipping: demonstrated arc over the thread's radius
+        out *= 0.01 * demo.human_size * demo.scale / plan.radius
+    return out

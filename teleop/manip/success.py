@@ -25,12 +25,12 @@ linear_step step    the pencil's travel along its slide at the end / the        
                     demonstrated travel                                           gain ≥ 0.25
 =========== ======= ============================================================= ===================
 
+Carry, turn and step also need the *shape* of the motion: the cosine between the measured and the
+demonstrated series (the increments for the steps) at least :data:`SUCCESS_SHAPE`.
+
 For the steps, the gain of the object's increments over :data:`STEP_LAG_TICKS` ticks on the
 demonstrated ones (over the grip window) checks that the object moved in the demonstrated steps, not
 by a steady drift.
-
-=========== ======= ============================================================= ===================
-=========== ======= ============================================================= ===================
 
 Progress is clipped to [0, 1]. Any failure fails the motion (``success = False``), whichever the
 progress. Failures (:meth:`ManipulationTask.failed`), checked at every tick:
@@ -60,7 +60,9 @@ __all__ = [
     "PENETRATION_MAX",
     "SUCCESS_GAIN",
     "SUCCESS_HOLD",
+    "SUCCESS_SHAPE",
     "SuccessReport",
+    "cosine",
     "evaluate",
     "gain",
 ]
@@ -78,6 +80,10 @@ PENETRATION_MAX = 0.005
 SUCCESS_HOLD = 0.9
 SUCCESS_GAIN = 0.5
 SUCCESS_STEP_GAIN = 0.25
+SUCCESS_SHAPE = 0.5
+"""Least cosine between the object's measured and demonstrated motion (carry, turn, step): the object
+must move *like* the demonstration, not merely have a positive projection on it (a random push that
+turns a dial back and forth a lot has a large gain by chance, but a small cosine)."""
 STEP_LAG_TICKS = 10
 KINDS = {
     "pinch": "hold",
@@ -110,6 +116,13 @@ class SuccessReport(NamedTuple):
     progress: float
     failure: str | None
     metrics: dict[str, float]
+
+
+def cosine(a: np.ndarray, b: np.ndarray) -> float:
+    """``Σ a·b / √(Σ a·a · Σ b·b)`` of series ``a``, ``b`` ((n,) or (n, k)); 0 if either is zero."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    den = float(np.sqrt(np.sum(a * a) * np.sum(b * b)))
+    return float(np.sum(a * b) / den) if den > 0 else 0.0
 
 
 def gain(a: np.ndarray, b: np.ndarray) -> float:
@@ -162,10 +175,11 @@ def evaluate(
         a, b = pos[in_win] - pos[k0], demo_pos[in_win] - demo_pos[k0]
         g = gain(a, b)
         metrics["gain"] = g
+        metrics["shape"] = shape = cosine(a, b)
         metrics["travel_mm"] = 1e3 * float(np.linalg.norm(a, axis=1).max(initial=0.0))
         metrics["target_mm"] = 1e3 * float(np.linalg.norm(b, axis=1).max(initial=0.0))
         progress = float(np.clip(g, 0.0, 1.0))
-        ok = progress >= SUCCESS_GAIN
+        ok = progress >= SUCCESS_GAIN and shape >= SUCCESS_SHAPE
     else:
         if value is None or demo_value is None:  # pragma: no cover - jointed objects only
             raise ValueError(f"motion {motion!r} needs the object's joint value")
@@ -175,6 +189,7 @@ def evaluate(
             a, b = value[in_win] - value[k0], demo_value[in_win] - demo_value[k0]
             g = gain(a, b)
             metrics["gain"] = g
+            metrics["shape"] = shape = cosine(a, b)
             metrics[f"{label}_{name}"] = unit * float(np.ptp(a)) if a.size else 0.0
             metrics[f"target_{name}"] = unit * float(np.ptp(b)) if b.size else 0.0
         else:
@@ -182,10 +197,16 @@ def evaluate(
             g = float(a / b) if b != 0 else 0.0
             lag = STEP_LAG_TICKS
             va, vb = value[in_win], demo_value[in_win]
-            follows = gain(va[lag:] - va[:-lag], vb[lag:] - vb[:-lag]) if va.size > lag else 0.0
+            da, db = (va[lag:] - va[:-lag], vb[lag:] - vb[:-lag]) if va.size > lag else (va[:0], vb[:0])
+            follows = gain(da, db)
             metrics["gain"] = follows
+            metrics["shape"] = shape = cosine(da, db)
             metrics[f"{label}_{name}"] = unit * float(a)
             metrics[f"target_{name}"] = unit * float(b)
         progress = float(np.clip(g, 0.0, 1.0))
-        ok = progress >= SUCCESS_GAIN and (kind == "turn" or follows >= SUCCESS_STEP_GAIN)
+        ok = (
+            progress >= SUCCESS_GAIN
+            and shape >= SUCCESS_SHAPE
+            and (kind == "turn" or follows >= SUCCESS_STEP_GAIN)
+        )
     return SuccessReport(bool(ok and failure is None), progress, failure, metrics)

@@ -26,17 +26,26 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from him._validation import check_positive, format_choices
+from him._validation import check_positive
 from him.errors import InvalidInputError
 from him.motions import Motion, get_motion
 from teleop.hands.description import HandDescription, resolve_hand
 from teleop.hands.sim_hand import VIEW_CAMERA
+from teleop.manip.actuation import tune_servos
 from teleop.manip.contact import apply_options
 from teleop.manip.demo import Demonstration
-from teleop.manip.grip import compliance, grip_targets
-from teleop.manip.objects import OBJECT_BODY, OBJECT_HOLDER, WELD, ObjectPlan, add_object, plan_object
+from teleop.manip.objects import (
+    OBJECT_BODY,
+    OBJECT_HOLDER,
+    WELD,
+    ObjectPlan,
+    add_object,
+    joint_values,
+    plan_object,
+)
 from teleop.manip.pads import Pad, add_pad_sites, find_pads
-from teleop.manip.scene import PALM_POS, SceneHand, check_scale, palm_matrix
+from teleop.manip.reach import REACH_TOL, GripSetup
+from teleop.manip.scene import PALM_POS, SceneHand, check_scale
 from teleop.manip.success import (
     DROP_DIST,
     EJECT_DIST,
@@ -45,7 +54,6 @@ from teleop.manip.success import (
     SuccessReport,
     evaluate,
 )
-from teleop.sim.ik import FingertipIK
 from teleop.sim.physics import check_timestep, limited_joints, step_checked
 from teleop.sim.validation import as_float_array
 
@@ -54,8 +62,6 @@ __all__ = ["ANGLE_NOISE", "JOINT_NOISE", "POS_NOISE", "REACH_TOL", "Manipulation
 JOINT_NOISE = 0.02
 POS_NOISE = 0.001
 ANGLE_NOISE = np.deg2rad(3.0)
-REACH_TOL = 0.02
-"""Largest fingertip error (m) of the IK at the grasp for the object's grip to count as reachable."""
 
 
 def _check_motion(motion: object) -> Motion:
@@ -66,7 +72,7 @@ def _check_motion(motion: object) -> Motion:
     return get_motion(int(motion) if isinstance(motion, np.integer) else motion)
 
 
-class ManipulationTask:
+class ManipulationTask(GripSetup):
     """One motion performed on its physical object by one hand, at a fixed physics and control rate.
 
     Args:
@@ -77,6 +83,10 @@ class ManipulationTask:
         physics_hz: physics rate, Hz (time step within :data:`teleop.sim.physics.TIMESTEP_RANGE`).
         control_hz: control rate, Hz; ``physics_hz / control_hz`` must be an integer.
         settle_s: seconds simulated after the primitive ends.
+        stiff_servos: tune the hand's servos in the scene (:func:`teleop.manip.actuation.tune_servos`:
+            stiff, critically damped, force-limited, weight compensated); ``False`` keeps the servos of
+            the hand's MJCF (the default: the grip expert succeeds on more motions with them, see
+            ``benchmarks/bench_manip.py --stiff``).
 
     Raises:
         InvalidInputError: an unknown motion or hand (the message lists the valid ones), a bad rate,
@@ -103,6 +113,7 @@ class ManipulationTask:
         physics_hz: float = 500.0,
         control_hz: float = 100.0,
         settle_s: float = 0.5,
+        stiff_servos: bool = False,
     ) -> None:
         self.motion = _check_motion(motion)
         desc = resolve_hand(hand)
@@ -120,6 +131,9 @@ class ManipulationTask:
         )
         if not (np.isfinite(settle) and settle >= 0):
             raise InvalidInputError(f"settle_s must be a number of seconds >= 0, got {settle_s!r}")
+        if not isinstance(stiff_servos, (bool, np.bool_)):
+            raise InvalidInputError(f"stiff_servos must be True or False, got {stiff_servos!r}")
+        self.stiff_servos = bool(stiff_servos)
         self.substeps = round(ratio)
         self.control_dt = 1.0 / control_hz
         self.pads: tuple[Pad, ...] = find_pads(SceneHand(desc, scale=scale))
@@ -134,6 +148,8 @@ class ManipulationTask:
 
         def extras(spec: mujoco.MjSpec) -> None:
             apply_options(spec, ts)
+            if stiff_servos:
+                tune_servos(spec, self.ik_hand.tip_sites, self.ik_hand.rest_q)
             add_object(spec, self.object_plan)
             for body in idle:
                 spec.add_exclude(bodyname1=OBJECT_BODY, bodyname2=body)
@@ -146,88 +162,6 @@ class ManipulationTask:
         self.reset()
 
     # -- construction ------------------------------------------------------------------------------
-    def _idle_bodies(self) -> list[str]:
-        """The hand's bodies outside the palm and the chains of the fingers that perform the motion."""
-        m = self.ik_hand.model
-        palm = m.body(self.ik_hand.palm_body).id
-        keep = {0, palm}
-        b = palm
-        while b > 0:
-            b = int(m.body_parentid[b])
-            keep.add(b)
-        for i in np.flatnonzero(self.demo.active):
-            b = int(m.site_bodyid[m.site(self.ik_hand.tip_sites[i]).id])
-            while b not in keep:
-                keep.add(b)
-                b = int(m.body_parentid[b])
-        # a palm frame added as a child body of the palm body belongs to the palm
-        return [
-            m.body(b).name
-            for b in range(1, m.nbody)
-            if b not in keep and m.body(b).name != self.ik_hand.palm_body
-        ]
-
-    def make_pad_ik(self) -> FingertipIK:
-        """A :class:`FingertipIK` on :attr:`ik_hand` placing the pad centres (:mod:`teleop.manip.pads`)."""
-        h = self.ik_hand
-        return FingertipIK(
-            h.model, tip_sites=tuple(p.site for p in self.pads), root=h.palm_body, dt=self.control_dt,
-            rest_q=h.rest_q,
-        )  # fmt: skip
-
-    def pad_targets(self, ik: FingertipIK, k: int, follow: np.ndarray | None = None) -> np.ndarray:
-        """The pad-centre targets of tick ``k`` at ``ik``'s posture: (n_tips, 3) palm frame, m.
-
-        The plain retargeted site targets are moved to the pad centres at the current posture and
-        blended with the grip's targets (:attr:`expert_targets`, :attr:`expert_weights`);
-        ``follow`` (3,) m shifts the grip's part with the object.
-        """
-        k = min(max(int(k), 0), len(self.expert_targets) - 1)
-        d = ik.configuration.data
-        r_palm = d.xmat[self._ik_palm].reshape(3, 3)
-        r_tip = d.xmat[self._ik_tip_bodies].reshape(-1, 3, 3)
-        off = np.einsum("ji,njk,nk->ni", r_palm, r_tip, self._pad_offsets)
-        plain = self.expert_plain[k] - off
-        w = self.expert_weights[k][:, None]
-        grip = self.expert_targets[k] if follow is None else self.expert_targets[k] + follow
-        return plain + w * (grip - plain)
-
-    def _check_reach(self) -> None:
-        h, demo = self.ik_hand, self.demo
-        m = h.model
-        self._ik_palm = m.body(h.palm_body).id
-        self._ik_tip_bodies = np.array([m.body(p.body).id for p in self.pads])
-        self._pad_offsets = np.array([p.offset for p in self.pads])
-        n = int(np.ceil(self.episode_s / self.control_dt - 1e-9))
-        t = np.arange(n + 1) * self.control_dt
-        self.expert_plain = demo.tips(t)
-        ik = self.make_pad_ik()
-        k = round(demo.t_grip / self.control_dt)
-        plain = ik.solve(self.expert_plain[k], h.rest_q, max_iters=50)
-        comp = compliance(h, plain.q, tuple(p.site for p in self.pads))
-        weight = np.zeros(3)
-        if self.object_plan.kind == "free":  # gravity in the palm frame, carried by the pads
-            mass = float(self.model.body_subtreemass[self.model.body(OBJECT_BODY).id])
-            weight = -mass * (self.model.opt.gravity @ palm_matrix())
-        radii = np.array([p.radius for p in self.pads])
-        self.expert_targets, self.expert_weights = grip_targets(
-            demo, self.object_plan, radii, t, comp=comp, load=weight
-        )
-        ik.reset(h.rest_q)
-        for _ in range(300):
-            ik.step(self.pad_targets(ik, k))
-        err = np.linalg.norm(ik.tip_positions() - self.pad_targets(ik, k), axis=1)
-        far = demo.active & (err > REACH_TOL)
-        if far.any():
-            fingers = [h.fingers[i] for i in np.flatnonzero(far)]
-            dist = ", ".join(f"{f} {1e3 * e:.1f} mm" for f, e in zip(fingers, err[far], strict=True))
-            raise InvalidInputError(
-                f"hand {self.hand_name!r} cannot reach the {self.motion.object}'s grip in motion "
-                f"{self.motion.name!r}: fingertip(s) {format_choices(fingers)} stay away from their grip "
-                f"points ({dist}; allowed {1e3 * REACH_TOL:g} mm); check the hand's size, fingertips and "
-                "palm frame in its description"
-            )
-
     def _layout(self) -> None:
         m, h = self.model, self.hand
         self.n_joints = len(self.ik_hand.joint_names)
@@ -242,6 +176,8 @@ class ManipulationTask:
         self.camera = VIEW_CAMERA
         self._body = m.body(OBJECT_BODY).id
         self._palm = m.body(h.palm_body).id
+        self._pad_bodies = np.array([m.body(p.body).id for p in self.pads])
+        self._pad_centres = np.array([p.centre for p in self.pads])
         self._obj_geoms = np.flatnonzero(m.geom_bodyid == self._body)
         self._weld = m.equality(WELD).id if self.object_plan.kind == "free" else -1
         self._mocap = int(m.body_mocapid[m.body(OBJECT_HOLDER).id]) if self._weld >= 0 else -1
@@ -253,28 +189,7 @@ class ManipulationTask:
         t = np.arange(int(np.ceil(self.episode_s / self.control_dt - 1e-9)) + 1) * self.control_dt
         self._demo_t = t
         self._demo_pose = self.demo.object(t)
-        self._demo_value = self._joint_value_of(self._demo_pose)
-
-    def _joint_value_of(self, poses: np.ndarray) -> np.ndarray | None:
-        """The demonstrated joint value (hinge rad / slide m) of object poses (n, 7), None if free."""
-        plan = self.object_plan
-        if plan.kind == "free":
-            return None
-        q0 = poses[0, 3:]
-        axis = np.empty(3)
-        mujoco.mju_rotVecQuat(axis, plan.axis, q0)
-        if plan.kind == "slide":
-            return (poses[:, :3] - poses[0, :3]) @ axis
-        inv = np.empty(4)
-        mujoco.mju_negQuat(inv, q0)
-        out = np.empty(len(poses))
-        for k, q in enumerate(poses[:, 3:]):
-            rel = np.empty(4)
-            mujoco.mju_mulQuat(rel, q, inv)
-            out[k] = 2.0 * np.arctan2(rel[1:] @ axis, rel[0])
-        if plan.name == "thread":  # rolled without slipping: demonstrated arc over the thread's radius
-            out *= 0.01 * self.demo.human_size * self.demo.scale / plan.radius
-        return out
+        self._demo_value = joint_values(self.object_plan, self._demo_pose, self.demo)
 
     # -- episode -----------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator | None = None) -> None:
@@ -382,6 +297,14 @@ class ManipulationTask:
     def tips_palm(self) -> np.ndarray:
         """Fingertip positions, (n_tips, 3) palm frame, m (order :attr:`tip_names`)."""
         return self.hand.tip_positions_palm()
+
+    def pad_positions(self) -> np.ndarray:
+        """The pads' centres of curvature (:mod:`teleop.manip.pads`), (n_tips, 3) palm frame, m."""
+        d = self.data
+        p, r = self._palm_frame()
+        rot = d.xmat[self._pad_bodies].reshape(-1, 3, 3)
+        world = d.xpos[self._pad_bodies] + np.einsum("nij,nj->ni", rot, self._pad_centres)
+        return (world - p) @ r
 
     def _palm_frame(self) -> tuple[np.ndarray, np.ndarray]:
         d = self.data

@@ -52,6 +52,7 @@ def test_unknown_hand_lists_the_valid_ones() -> None:
     ({"physics_hz": 500.0, "control_hz": 300.0}, "must be a whole number"),
     ({"control_hz": -1.0}, "control_hz must be finite and > 0"),
     ({"settle_s": -0.1}, "settle_s must be a number of seconds >= 0"),
+    ({"stiff_servos": "yes"}, "stiff_servos must be True or False, got 'yes'"),
 ])  # fmt: skip
 def test_bad_construction_arguments(kw: dict, match: str) -> None:
     with pytest.raises(InvalidInputError, match=match):

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 import sim_assets
+from him.motions import MOTIONS
 from teleop.manip import GripExpert, ManipulationTask
 
-SOLVED = [("human", "twiddle"), ("human", "rotary_step"), ("robot", "rock"), ("robot", "radial_roll")]
+SOLVED = [("human", "twiddle"), ("human", "rotary_step"), ("robot", "pinch"), ("robot", "radial_roll")]
 
 
 def _episode(task: ManipulationTask, policy: str, seed: int = 0) -> None:
@@ -41,15 +42,15 @@ def test_expert_succeeds_and_doing_nothing_does_not(hand: str, motion: str) -> N
     assert not task.success().success, task.success()
 
 
-@pytest.mark.parametrize(("hand", "motion"), [m for m in SOLVED if m != ("human", "rotary_step")])
+@pytest.mark.parametrize("hand", ["human", "robot"])
+@pytest.mark.parametrize("motion", [m.name for m in MOTIONS])
 def test_random_controls_do_not_succeed(hand: str, motion: str) -> None:
     task = ManipulationTask(hand, motion)
-    for seed in range(2):
-        _episode(task, "random", seed)
-        assert not task.success().success, (seed, task.success())
+    _episode(task, "random", 1)
+    assert not task.success().success, task.success()
 
 
-@pytest.mark.parametrize(("hand", "motion"), [("human", "twiddle"), ("robot", "rock")])
+@pytest.mark.parametrize(("hand", "motion"), [("human", "twiddle"), ("robot", "radial_roll")])
 def test_expert_on_a_user_hand_described_in_a_toml_file(tmp_path: Path, hand: str, motion: str) -> None:
     src = sim_assets.ASSETS_DIR / "hands" / hand
     folder = tmp_path / "mine"
@@ -80,3 +81,19 @@ def test_hand_scale_resizes_the_hand_but_not_the_object() -> None:
     ratio = np.linalg.norm(large.tips_palm(), axis=1) / np.linalg.norm(small.tips_palm(), axis=1)
     np.testing.assert_allclose(ratio, 1.1 / 0.9, rtol=1e-6)
     assert small.model.geom_size[small._obj_geoms[0]][0] == large.model.geom_size[large._obj_geoms[0]][0]
+
+
+@pytest.mark.parametrize("hand", ["human", "robot"])
+def test_stiff_servos_are_stiff_damped_and_stay_sound(hand: str) -> None:
+    from teleop.manip.actuation import TIP_STIFFNESS
+    from teleop.manip.grip import compliance
+
+    soft, stiff = ManipulationTask(hand, "pinch"), ManipulationTask(hand, "pinch", stiff_servos=True)
+    act = stiff.hand.actuator_ids
+    assert np.all(stiff.model.actuator_gainprm[act, 0] >= soft.model.actuator_gainprm[act, 0])
+    assert np.all(stiff.model.actuator_biasprm[act, 2] < 0)  # damped (kv from dampratio)
+    assert np.all(stiff.model.body_gravcomp[1 : stiff.model.body(stiff.hand.palm_body).id + 2] == 1.0)
+    comp = compliance(stiff.hand, stiff.hand.rest_q, stiff.tip_names)
+    assert min(1.0 / np.linalg.eigvalsh(c).max() for c in comp) >= TIP_STIFFNESS
+    _episode(stiff, "random", 0)  # a MuJoCo warning or a non-finite state raises SimulationError
+    assert np.all(np.isfinite(stiff.data.qpos))

@@ -10,6 +10,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before the first import of mujoco; 
 
 
 from teleop.demo import run_demo
+from teleop.envs import ENV_IDS, register_envs
 from teleop.generate.protocol import PRESETS, Protocol, get_preset
 from teleop.hands import (
     HandDescription,
@@ -31,8 +32,11 @@ from teleop.sim.kinect import KinectCamera, KinectCrop, KinectFrame
 from teleop.sim.scene import OBJECT_NAMES, park_objects, place_object
 from teleop.video import VideoWriter, read_video_frames
 
+register_envs()  # the gymnasium ids; nothing is built until an environment is made
+
 __all__ = [
     "AMPLITUDE_RANGE",
+    "ENV_IDS",
     "FIDELITY_THRESHOLD",
     "HAND_LENGTH_RANGE",
     "MOTION_COLOURS",

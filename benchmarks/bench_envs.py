@@ -1,0 +1,226 @@
+"""The gymnasium environments: steps/s beside the physics they run, vectorised, and a stability run.
+
+Usage: ``python benchmarks/bench_envs.py [--quick] [--only speed,stability] [--episodes N] [--hand robot]``
+
+(a) ``speed``: for ``him/HandPrimitive-v0`` and ``him/HIMTeleop-v0`` (random actions, no rendering;
+    HIMTeleop's ten tasks built before the clock starts, and again in each vector worker's first steps):
+    env steps/s of one env, and of ``gymnasium.vector.SyncVectorEnv`` and ``AsyncVectorEnv`` with 2
+    workers (total steps/s over both); beside it, in the same run, the cost of the bare
+    ``mujoco.mj_step`` calls of one env step (the same number of physics steps on a copy of the env's
+    current state, timed every 10th step) and the overhead ratio env step / bare physics (target ≤
+    1.5×). For HIMTeleop the step's time is split into the simulated subject (IK and sEMG synthesis of
+    the stream), the expert (IK and grip targets), the task's step (physics and its checks) and the
+    rest of the env.
+(b) ``stability``: ``--episodes`` random-action episodes per env (default 1000; ``--quick`` 10):
+    episodes with a non-finite observation or reward, a MuJoCo warning (any kind, counted on the
+    task's data after every step), a :class:`~him.errors.SimulationError`, or the object more than
+    0.5 m from the palm (escaping the scene). HIMTeleop episodes are one-motion sessions here.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without install
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import teleop  # noqa: F401  (sets MUJOCO_GL)
+from him.errors import SimulationError
+from teleop.envs import register_envs
+
+SECTIONS = ("speed", "stability")
+ENV_IDS = ("him/HandPrimitive-v0", "him/HIMTeleop-v0")
+ESCAPE_M = 0.5
+
+
+def _task(env: gym.Env):
+    """The env's current ManipulationTask and the physics steps of one env step."""
+    u = env.unwrapped
+    ex = getattr(u, "executor", None)
+    if ex is not None:
+        task = ex.task(ex.scene)
+        return task, ex.ticks * task.substeps
+    task = getattr(u, "task", None)
+    if task is None:
+        return None, 0
+    return task, int(getattr(u, "frame_skip", 1)) * task.substeps
+
+
+class Timers:
+    """Cumulative wall time of a few methods, patched on their classes."""
+
+    def __init__(self) -> None:
+        self.total: dict[str, float] = defaultdict(float)
+        self._undo: list[tuple[type, str, object]] = []
+
+    def wrap(self, cls: type, name: str, label: str) -> None:
+        original = getattr(cls, name)
+        total = self.total
+
+        def timed(*a, **kw):
+            t = time.perf_counter()
+            try:
+                return original(*a, **kw)
+            finally:
+                total[label] += time.perf_counter() - t
+
+        self._undo.append((cls, name, original))
+        setattr(cls, name, timed)
+
+    def restore(self) -> None:
+        for cls, name, original in reversed(self._undo):
+            setattr(cls, name, original)
+        self._undo.clear()
+
+
+def _kwargs(env_id: str, hand: str, short: bool) -> dict:
+    kw: dict = {"hand": hand}
+    if env_id == "him/HIMTeleop-v0" and short:
+        kw.update(n_motions=1, rest_s=(1.5, 2.0))
+    return kw
+
+
+def speed(env_id: str, hand: str, steps: int) -> None:
+    env = gym.make(env_id, **_kwargs(env_id, hand, False))
+    timers = Timers()
+    from teleop.generate.live import SimulatedSubject
+    from teleop.manip import GripExpert, ManipulationTask
+
+    ex = getattr(env.unwrapped, "executor", None)
+    if ex is not None:  # build every motion's task first: construction is not a step's cost
+        for m in env.unwrapped.motions:
+            ex.task(m)
+    timers.wrap(SimulatedSubject, "read", "subject")
+    timers.wrap(GripExpert, "act", "expert")
+    timers.wrap(ManipulationTask, "step", "task step")
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    physics, n_phys = 0.0, 0
+    scratch: dict[int, mujoco.MjData] = {}
+    t_env = 0.0
+    for i in range(steps):
+        a = env.action_space.sample()
+        t = time.perf_counter()
+        _, _, term, trunc, _ = env.step(a)
+        t_env += time.perf_counter() - t
+        if term or trunc:
+            env.reset()
+        if i % 10 == 0:
+            task, k = _task(env)
+            if task is not None:
+                d = scratch.get(id(task.model)) or mujoco.MjData(task.model)
+                scratch[id(task.model)] = d
+                mujoco.mj_copyData(d, task.model, task.data)
+                t = time.perf_counter()
+                mujoco.mj_step(task.model, d, k)
+                physics += time.perf_counter() - t
+                n_phys += 1
+    timers.restore()
+    env.close()
+    per = t_env / steps
+    phys = physics / max(n_phys, 1)
+    print(f"  {env_id}: single {1 / per:7.0f} steps/s ({1000 * per:.2f} ms/step)", end="")
+    if n_phys:
+        print(f"; bare mj_step of one step {1000 * phys:.2f} ms -> overhead {per / phys:.2f}x")
+    else:
+        print("; (no task exposed: physics not timed)")
+    if timers.total:
+        parts = ", ".join(f"{k} {1000 * v / steps:.2f}" for k, v in sorted(timers.total.items()))
+        rest = per - sum(timers.total.values()) / steps
+        print(f"    per step, ms: {parts}, rest of the env {1000 * rest:.2f}")
+    for name, cls in (("sync", gym.vector.SyncVectorEnv), ("async", gym.vector.AsyncVectorEnv)):
+        fns = [lambda: gym.make(env_id, **_kwargs(env_id, hand, False)) for _ in range(2)]
+        venv = cls(fns)
+        venv.reset(seed=0)
+        venv.action_space.seed(0)
+        n = max(steps // 2, 10)
+        t = time.perf_counter()
+        for _ in range(n):
+            venv.step(venv.action_space.sample())
+        dt = time.perf_counter() - t
+        venv.close()
+        print(f"    {name} x2: {2 * n / dt:7.0f} steps/s in total")
+
+
+def _escaped(task) -> bool:
+    pos = task.object_pose()[:3]
+    return not np.all(np.isfinite(pos)) or float(np.linalg.norm(pos)) > ESCAPE_M
+
+
+def stability(env_id: str, hand: str, episodes: int) -> None:
+    env = gym.make(env_id, **_kwargs(env_id, hand, True))
+    env.action_space.seed(1)
+    bad: dict[str, int] = defaultdict(int)
+    steps = 0
+    t0 = time.perf_counter()
+    for ep in range(episodes):
+        obs, _ = env.reset(seed=1000 + ep)
+        done, flags = False, set()
+        while not done:
+            try:
+                obs, r, term, trunc, _ = env.step(env.action_space.sample())
+            except SimulationError:
+                flags.add("SimulationError")
+                break
+            steps += 1
+            done = term or trunc
+            x = obs["emg"] if isinstance(obs, dict) else obs
+            if not (np.all(np.isfinite(x)) and np.isfinite(r)):
+                flags.add("non-finite")
+            task, _ = _task(env)
+            if task is not None:
+                if int(task.data.warning.number.sum()):
+                    flags.add("MuJoCo warning")
+                if _escaped(task):
+                    flags.add("object escaped")
+        for f in flags:
+            bad[f] += 1
+    env.close()
+    wall = time.perf_counter() - t0
+    what = ", ".join(f"{k}: {v}" for k, v in sorted(bad.items())) or "none"
+    print(
+        f"  {env_id}: {episodes} random episodes, {steps} steps in {wall:.1f} s; "
+        f"episodes with problems: {what}"
+    )
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n", 1)[0])
+    p.add_argument("--quick", action="store_true", help="fewer steps and episodes")
+    p.add_argument("--only", default=",".join(SECTIONS), help="sections, comma-separated (default all)")
+    p.add_argument("--episodes", type=int, default=None, help="stability episodes per env (default 1000)")
+    p.add_argument("--hand", default="robot", help="hand of both envs (default robot)")
+    p.add_argument("--env", default="all", choices=("all", *ENV_IDS), help="environment (default all)")
+    args = p.parse_args()
+    only = [s.strip() for s in args.only.split(",") if s.strip()]
+    unknown = [s for s in only if s not in SECTIONS]
+    if unknown:
+        p.error(f"unknown section(s) {', '.join(unknown)}; expected any of: {', '.join(SECTIONS)}")
+    register_envs()
+    ids = ENV_IDS if args.env == "all" else (args.env,)
+    print(
+        f"hand {args.hand}, MUJOCO_GL={os.environ['MUJOCO_GL']}, mujoco {mujoco.__version__}, "
+        f"gymnasium {gym.__version__}"
+    )
+    if "speed" in only:
+        print("(a) speed, random actions, no rendering")
+        for env_id in ids:
+            speed(env_id, args.hand, 200 if args.quick else 2000)
+    if "stability" in only:
+        episodes = args.episodes or (10 if args.quick else 1000)
+        print("(b) stability")
+        for env_id in ids:
+            stability(env_id, args.hand, episodes)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,10 +1,11 @@
 """Object-centred success of the grip expert per motion and hand, and the cost of a control tick.
 
-Usage: ``python benchmarks/bench_manip.py [--quick] [--stiff] [--hands human,robot]``. Prints, per hand and
-motion, the expert's success, progress, failure and metrics (:mod:`teleop.manip.success`), the
-physics rate and contact settings, and the wall time of one control tick (expert + step) beside the
-bare ``mujoco.mj_step`` calls of that tick. ``--quick`` runs three motions per hand; ``--stiff`` uses
-the tuned servos (:func:`teleop.manip.actuation.tune_servos`).
+Usage: ``python benchmarks/bench_manip.py [--quick] [--stiff] [--hands human,robot] [--scale 1.0]``.
+Prints, per hand and motion, the expert's success, progress, failure and metrics
+(:mod:`teleop.manip.success`), the physics rate and contact settings, and the wall time of one
+control tick (expert + step) beside the bare ``mujoco.mj_step`` calls of that tick. ``--quick`` runs
+three motions per hand; ``--stiff`` uses the tuned servos
+(:func:`teleop.manip.actuation.tune_servos`); ``--scale`` is the hands' size factor.
 """
 
 from __future__ import annotations
@@ -20,8 +21,10 @@ from teleop.manip import GripExpert, ManipulationTask
 from teleop.manip import contact as C
 
 
-def run(hand: str, motion: int, stiff: bool = False) -> tuple[object, float, float, float]:
-    task = ManipulationTask(hand, motion, stiff_servos=stiff)
+def run(
+    hand: str, motion: int, stiff: bool = False, scale: float = 1.0
+) -> tuple[object, float, float, float]:
+    task = ManipulationTask(hand, motion, stiff_servos=stiff, hand_scale=scale)
     expert = GripExpert(task)
     tick, act = [], []
     while task.t < task.episode_s - 1e-9:
@@ -49,9 +52,11 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="three motions per hand")
     ap.add_argument("--hands", default="human,robot")
     ap.add_argument("--stiff", action="store_true", help="the tuned servos (ManipulationTask stiff_servos)")
+    ap.add_argument("--scale", type=float, default=1.0, help="hand_scale of the tasks (0.85-1.15)")
     args = ap.parse_args()
     motions = [0, 3, 8] if args.quick else [m.id for m in MOTIONS]
-    print(f"servos: {'tuned (stiff_servos=True)' if args.stiff else 'as in the hand MJCF'}")
+    print(f"servos: {'tuned (stiff_servos=True)' if args.stiff else 'as in the hand MJCF'}; "
+          f"hand_scale {args.scale:g}")  # fmt: skip
     print(f"physics {C.PHYSICS_HZ:g} Hz, control 100 Hz; cone elliptic, impratio {C.IMPRATIO:g}, friction "
           f"{C.FRICTION}, solref {C.SOLREF}, solimp {C.SOLIMP}, condim {C.CONDIM_ROLLING} for "
           f"{', '.join(C.ROLLING_OBJECTS)} else {C.CONDIM_HELD}")  # fmt: skip
@@ -61,7 +66,7 @@ def main() -> None:
     for hand in args.hands.split(","):
         wins[hand] = 0
         for mid in motions:
-            r, tick, act, bare = run(hand, mid, args.stiff)
+            r, tick, act, bare = run(hand, mid, args.stiff, args.scale)
             wins[hand] += int(r.success)  # type: ignore[attr-defined]
             metrics = " ".join(f"{k}={v:.3g}" for k, v in r.metrics.items())  # type: ignore[attr-defined]
             print(f"{hand:6s} {MOTIONS[mid].name:15s} {r.success!s:5s} {r.progress:8.2f} "  # type: ignore[attr-defined]

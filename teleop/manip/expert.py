@@ -3,18 +3,30 @@
 Per control tick:
 
 1. **Anchor.** The grip's targets (:mod:`teleop.manip.grip`: pad centres at ``centre + ρ·u``) are
-   anchored to the object. For a free object the centre is the object's *measured* position pulled
-   back towards the demonstrated one, ``c = p + β (p_demo − p)`` (β = :data:`PULL_BACK`): the grip is
-   object-centred, so a small slip moves the pads with the object instead of squeezing it further out,
-   and the pull-back is an impedance-like term that carries the object back onto its demonstrated
-   path. A jointed object's grip is anchored to the demonstrated centre (its fixture holds it there).
+   anchored to the object. For a free object the centre is ``c = p_demo + f (p − p_demo)`` between
+   the demonstrated position ``p_demo`` and the measured one ``p`` (``f`` = :data:`FOLLOW`, by default
+   0: the demonstrated path). Following the object (``f`` = 0.9) let a slip feed itself: the pads
+   moved with the bead, the bead kept moving away at ~0.06 m/s and both pads' forces fell to 0.1 N;
+   anchored on the demonstrated path, the pads' press carries a slipped object back (on the
+   human-like hand, 3 free motions of 5 succeed against 1). A jointed object's grip is anchored to
+   the demonstrated centre (its fixture holds it there).
 2. **IK.** One :meth:`teleop.sim.ik.FingertipIK.step` on the hand alone (a kinematic configuration
    of its own, as the teleoperation loop does) towards those pad-centre targets.
 3. **Press.** The actuator targets that hold that posture (:meth:`teleop.hands.SimHand.ctrl_from_q`)
    plus, for each pressing pad, the joint-torque offset ``Δctrl = K⁻¹ Jᵀ F`` of its force ``F`` (N,
    along ``−u``): ``J`` the pad centre's position Jacobian at the IK posture, ``K`` the servos'
    stiffness (gain × gear², :mod:`teleop.manip.actuation`). In contact, the servo then pushes with
-   ``F`` while the pad stands on the surface. Clipped to the control ranges.
+   ``F`` while the pad stands on the surface, ``F`` the grip's force × :data:`PRESS`. Clipped to the
+   control ranges.
+4. **Align** (free objects). An integral term (gain :data:`ALIGN` per tick, at most :data:`ALIGN_MAX`)
+   moves each pressing pad's target across its line through the object's centre by the pad's measured
+   offset from that line, so that two rounded pads squeezing a small bead keep their contact normals
+   through it instead of letting it squirt out sideways. On jointed objects it turned the nut wrongly
+   and is not used.
+
+The defaults were chosen by measurement on the ten motions with both built-in hands
+(``benchmarks/bench_manip.py``): press 2 (1: 5 successes on the human-like hand; 2 and 3: 7; the
+robot hand 3 with each), align 0.3 (0: 5 on the human-like hand, 0.15: 6, 0.6 and 1.0: fewer).
 """
 
 from __future__ import annotations
@@ -26,15 +38,16 @@ from him.errors import InvalidInputError
 from teleop.manip.scene import palm_matrix
 from teleop.manip.task import ManipulationTask
 
-__all__ = ["FOLLOW", "PULL_BACK", "GripExpert"]
+__all__ = ["ALIGN", "FOLLOW", "PRESS", "PULL_BACK", "GripExpert"]
 
-PULL_BACK = 0.1
-"""Fraction of a free object's offset from its demonstrated position the grip corrects per tick."""
+PULL_BACK = 1.0
+"""Fraction of a free object's offset from its demonstrated position the grip's anchor corrects."""
 FOLLOW = 1.0 - PULL_BACK
 """Fraction of a free object's offset from its demonstrated position by which the grip follows it."""
+PRESS = 2.0
+"""Scale of the pads' press forces over :data:`teleop.manip.grip.GRIP_FORCE`."""
 
-
-ALIGN = 0.0
+ALIGN = 0.3
 """Integral gain (per tick) of the pads' alignment on their lines through the object's centre."""
 ALIGN_MAX = 0.005
 """Largest alignment correction of a pad's target, m."""
@@ -48,13 +61,14 @@ class GripExpert:
         follow: fraction of a free object's offset from its demonstrated position by which the grip's
             anchor follows the object (1 − the pull-back β, module docstring).
         press: scale of the pads' press forces (1 = :data:`teleop.manip.grip.GRIP_FORCE`).
+        align: integral gain of the pads' alignment on free objects (module docstring, step 4).
 
     Raises:
         InvalidInputError: ``task`` is not a :class:`ManipulationTask`.
     """
 
     def __init__(
-        self, task: ManipulationTask, *, follow: float = FOLLOW, press: float = 1.0, align: float = ALIGN
+        self, task: ManipulationTask, *, follow: float = FOLLOW, press: float = PRESS, align: float = ALIGN
     ) -> None:
         if not isinstance(task, ManipulationTask):
             raise InvalidInputError(f"task must be a ManipulationTask, got {type(task).__name__}")
@@ -106,7 +120,7 @@ class GripExpert:
         k = min(k, len(g.force) - 1)
         on = g.force[k] > 0
         self._offset[~on] *= 0.8
-        if self.align > 0 and on.any():
+        if self.align > 0 and on.any() and self.task.object_plan.kind == "free":
             err = targets[on] - self.task.pad_positions()[on]
             u = g.dirs[k, on]
             err -= np.sum(err * u, axis=1, keepdims=True) * u

@@ -22,7 +22,10 @@ control tick and per fingertip that performs the motion, a target *relative to t
    the surface and presses with ``F`` whatever its Cartesian compliance, so a soft direction of the
    finger does not turn the push sideways. For a free object the pads' forces are balanced (least
    squares with ``F ≥ 0``) so that they carry the object's weight with no net push, at a mean of
-   :data:`GRIP_FORCE`; a jointed object's fixture takes any net push.
+   :data:`GRIP_FORCE`; a jointed object's fixture takes any net push. A free object's pads that touch
+   it at the grasp keep touching and pressing until the release (``hold``): the demonstrated human
+   pads part from the bead by a few millimetres while it rolls, and a pad that stopped pressing there
+   let the bead fall (index roll: 1 success of 2 hands' free motions more).
 4. **Blend.** Far from the object (``g`` ≥ 25 mm; blended from 10 mm) the plain retargeted target is
    used (``near`` weight 0).
 
@@ -157,9 +160,12 @@ def balance_forces(dirs: np.ndarray, load: np.ndarray, force: float) -> np.ndarr
     return f
 
 
-def oppose(dirs: np.ndarray) -> np.ndarray:
-    """Directions (k, 3) with the first (the thumb) opposing the mean of the others (module docstring)."""
-    if len(dirs) < 2:
+def oppose(dirs: np.ndarray, amount: float = 1.0) -> np.ndarray:
+    """Directions (k, 3) with the first (the thumb) opposing the mean of the others (module docstring).
+
+    ``amount`` in [0, 1] blends each direction from the demonstrated one (0) to the opposed one (1).
+    """
+    if len(dirs) < 2 or amount <= 0:
         return dirs
     others = dirs[1:]
     a = _unit(dirs[0] - others.mean(axis=0))
@@ -169,7 +175,7 @@ def oppose(dirs: np.ndarray) -> np.ndarray:
     out[1:] = _unit(others - perp.mean(axis=0))
     # a finger whose direction turned towards the thumb's side is put on the opposition axis
     out[1:][out[1:] @ a > -0.2] = -a
-    return out
+    return out if amount >= 1 else _unit(dirs + amount * (out - dirs))
 
 
 @dataclass(frozen=True)
@@ -198,6 +204,8 @@ def grip_plan(
     load: np.ndarray | None = None,
     force: float = GRIP_FORCE,
     lift_off: bool = False,
+    opposition: float = 1.0,
+    hold: bool = False,
 ) -> GripPlan:
     """The grip at times ``t`` (n,) s (module docstring).
 
@@ -209,6 +217,10 @@ def grip_plan(
         force: mean normal force per touching pad, N.
         lift_off: lift a pad off the object (by :data:`LIFT`, no press) where it slides over the object
             in the demonstration (:func:`_lift`), as a finger re-gripping a dial or a pencil does.
+        opposition: how far the directions of a free object's thumb grip are turned onto the
+            opposition axis (:func:`oppose`): 1 fully, 0 the demonstrated directions.
+        hold: keep the pads that touch the object at the grasp (``demo.t_grip``) on its surface and
+            pressing until ``demo.t_release`` (module docstring, step 3; used for free objects).
     """
     x = demo.tips(t)
     human, hobj, obj = demo.human_tips(t), demo.human_object(t), demo.object(t)
@@ -223,6 +235,11 @@ def grip_plan(
         for k in range(n):
             r_h = surface_distance(plan, hobj[k], dh[k : k + 1])[0]
             gap[k, j] = (np.linalg.norm(human[k, i] - hobj[k, :3]) - r_h - pad_h) * 1e3  # mm
+    if hold:
+        k_grip = int(np.argmin(np.abs(t - demo.t_grip)))
+        held = gap[k_grip] <= _CONTACT_MM[0]
+        window = (t >= demo.t_grip - 1e-9) & (t <= demo.t_release + 1e-9)
+        gap[np.ix_(window, held)] = np.minimum(gap[np.ix_(window, held)], 0.0)
     w_c = 1.0 - minjerk((gap - _CONTACT_MM[0]) / (_CONTACT_MM[1] - _CONTACT_MM[0]))
     w_n = 1.0 - minjerk((gap - NEAR_MM[0]) / (NEAR_MM[1] - NEAR_MM[0]))
     g = np.zeros(3) if load is None else np.asarray(load, float)
@@ -234,7 +251,7 @@ def grip_plan(
         touching = w_c[k] > 1e-3
         idx = active[touching]
         if free and thumb_first and touching[0] and touching.sum() >= 2:
-            dirs[k, idx] = oppose(dirs[k, idx])
+            dirs[k, idx] = oppose(dirs[k, idx], opposition)
         if free and touching.sum() >= 2:
             f_out[k, idx] = balance_forces(dirs[k, idx], g, force) * w_c[k, touching]
         else:
@@ -245,7 +262,7 @@ def grip_plan(
             r_s = surface_distance(plan, obj[k], dirs[k, i : i + 1])[0]
             rho[k, i] = r_s + radii[i] + demo.scale * max(gap[k, j], 0.0) * 1e-3
     if lift_off and n > 2:
-        lift = _lift(x[:, active], obj, t)
+        lift = _lift(human[:, active], hobj, t)
         rho[:, active] += LIFT * lift
         f_out[:, active] *= 1.0 - lift
     near = np.zeros((n, nt))
@@ -256,9 +273,12 @@ def grip_plan(
 def _lift(tips: np.ndarray, obj: np.ndarray, t: np.ndarray) -> np.ndarray:
     """(n, k) in [0, 1]: how far each pad is lifted for sliding over the object in the demonstration.
 
-    The pad's demonstrated position in the demonstrated object's frame; its speed across the line to
-    the object's centre above :data:`SLIP_SPEED` lifts it fully (from half that speed), and the lift
-    is held for :data:`LIFT_HOLD_S` on either side, so the pad leaves before it slides and lands after.
+    The *human* pad's demonstrated position in the demonstrated object's frame (the intent of the
+    demonstration: a retargeted fingertip can slide over the object where the human's rolled with it,
+    and lifting it then left the robot hand's dial untouched while it was to turn); its speed across
+    the line to the object's centre above :data:`SLIP_SPEED` lifts it fully (from half that speed),
+    and the lift is held for :data:`LIFT_HOLD_S` on either side, so the pad leaves before it slides
+    and lands after.
     """
     n = tips.shape[0]
     local = np.empty_like(tips)

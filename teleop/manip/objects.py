@@ -26,14 +26,23 @@ linear_step pencil   capsule (r 3.5 mm, 163 mm + caps) on a damped slide with fr
                      it lies along its travel, its palm-side end 10 mm past the grip
 ========== ======== =====================================================================================
 
-Free objects need the weld because nothing holds them before the fingers close; it is switched off at
-the grasp time (:data:`teleop.manip.demo.GRIP_TAU`), from when only contacts hold the object. The scene
-lies in a box (floor at :data:`FLOOR_Z`, 0.1 m under the palm, 240 mm square, clear walls and lid
+Free objects need the weld because nothing holds them before the fingers close; it is switched off
+from the grasp time (:data:`teleop.manip.demo.GRIP_TAU`) once the hand's grip is established
+(:func:`teleop.manip.contact.grip_established`: two hand bodies pressing with balanced forces) or at
+the latest :data:`~teleop.manip.contact.GRIP_DEADLINE` later, from when only contacts hold the
+object. (Released at the grasp time itself, a bulb whose fingers had arrived before the thumb was
+pushed out by their unbalanced press: robot hand, progress 0.15 against 0.86 now.) The scene
+lies in a box (floor at :data:`FLOOR_Z`, 0.1 m under the palm, 340 mm square, clear walls and lid
 :data:`BOX_TOP_Z`, 20 mm thick against tunnelling; strong rolling friction): a dropped or flung object
-stays in the scene. Jointed
+stays in the scene. The box collides with the object only (:data:`BOX_BIT`), and it is wide and high
+enough that no object starts in a wall or the lid (the 140 mm pen held by the robot hand reaches 0.3 m
+high). Jointed
 objects' weight is carried by their fixture (``gravcomp``: MuJoCo's friction loss is a soft
 constraint under which gravity would make them creep); their damping and friction loss keep them
-where the fingers leave them.
+where the fingers leave them. Larger friction losses (0.02–0.08 N·m on the dial, lid and nut, a
+detent-like hold against the returning fingers) were measured with the grip expert on both built-in
+hands: no motion gained a success and the human-like hand's twiddle lost its own, so the small
+values stay.
 """
 
 from __future__ import annotations
@@ -66,10 +75,13 @@ OBJECT_HOLDER = "manip_holder"
 WELD = "manip_start_weld"
 FLOOR_Z = 0.1
 """World height of the tray's floor, metres (the palm is at :data:`teleop.manip.scene.PALM_POS`)."""
-TRAY_CENTRE_X, TRAY_HALF = 0.08, 0.12
+TRAY_CENTRE_X, TRAY_HALF = 0.10, 0.17
 """The box around the hand: centre x and half width (m)."""
-BOX_TOP_Z = 0.34
+BOX_TOP_Z = 0.45
 """World height of the box's clear lid, metres."""
+BOX_BIT = 1 << 4
+"""Collision bit of the box: its geoms collide with the object only (the object has bits 1 and this),
+never with the hand, whose fingers may reach past a wall or the lid at rest."""
 FREE_OBJECTS = ("bead", "pen", "bulb", "ball")
 _G = mujoco.mjtGeom
 _RGBA = {
@@ -237,6 +249,8 @@ def _add_box(spec: mujoco.MjSpec) -> None:
     """The floor and the clear walls and lid of the box the scene lies in (module docstring)."""
     cx, half, top, t = TRAY_CENTRE_X, TRAY_HALF, BOX_TOP_Z, 0.02
     kw = {
+        "contype": BOX_BIT,
+        "conaffinity": BOX_BIT,
         "priority": 2,
         "condim": 6,
         "friction": [1.0, 0.05, 0.02],
@@ -268,6 +282,8 @@ def add_object(spec: mujoco.MjSpec, plan: ObjectPlan) -> None:
     if plan.kind == "free":
         body.add_freejoint(name=OBJECT_BODY + "_free")
     else:
+        # the fixture holds it: the box's walls (the 170 mm pencil reaches one) must not block it
+        spec.add_exclude(bodyname1="world", bodyname2=OBJECT_BODY)
         body.gravcomp = 1.0  # the fixture carries the weight: MuJoCo's friction loss would let it creep
         kw = {"damping": plan.damping, "frictionloss": plan.frictionloss, "armature": plan.armature}
         slide, hinge = mujoco.mjtJoint.mjJNT_SLIDE, mujoco.mjtJoint.mjJNT_HINGE
@@ -287,7 +303,11 @@ def add_object(spec: mujoco.MjSpec, plan: ObjectPlan) -> None:
     if plan.name == "nut":
         spec.add_mesh(name="manip_hex_nut", uservert=np.array(_HEX).ravel())
     for k, g in enumerate(plan.geoms):
-        kw = contact_settings(plan.name) if g.collide else {"contype": 0, "conaffinity": 0}
+        kw = (
+            {**contact_settings(plan.name), "contype": 1 | BOX_BIT, "conaffinity": 1 | BOX_BIT}
+            if g.collide
+            else {"contype": 0, "conaffinity": 0}
+        )
         geom = body.add_geom(
             name=f"{OBJECT_BODY}_{k}", type=g.type, pos=g.pos, quat=g.quat,
             density=1000.0 if g.collide else 0.0,

@@ -4,6 +4,12 @@
 demonstration into the grip (:mod:`teleop.manip.grip`) for the task's hand and checks, with the IK on
 the hand alone, that the performing fingertips reach their grip at the grasp time (else
 :class:`him.errors.InvalidInputError` naming the fingers and the distances).
+
+A free object held by the thumb against other fingers is gripped along an opposition axis
+(:func:`teleop.manip.grip.oppose`), which can put the thumb's grip point beyond a hand's reach where
+the demonstrated one is not (the robot hand's thumb on the 30 mm ball, scaled up). The opposition is
+then relaxed in the steps :data:`OPPOSITION_STEPS` down to the demonstrated directions; only a hand
+that reaches none of them is refused. ``grip_opposition`` records the opposition used.
 """
 
 from __future__ import annotations
@@ -18,10 +24,13 @@ from teleop.manip.scene import palm_matrix
 from teleop.manip.success import KINDS
 from teleop.sim.ik import FingertipIK
 
-__all__ = ["REACH_TOL", "GripSetup"]
+__all__ = ["OPPOSITION_STEPS", "REACH_TOL", "GripSetup"]
 
 REACH_TOL = 0.02
 """Largest fingertip error (m) of the IK at the grasp for the object's grip to count as reachable."""
+OPPOSITION_STEPS = (1.0, 0.5, 0.0)
+"""The opposition of a free object's grip (:func:`teleop.manip.grip.oppose`) tried in turn: the first
+whose grip every performing fingertip reaches is used."""
 
 
 class GripSetup:
@@ -97,15 +106,22 @@ class GripSetup:
             mass = float(self.model.body_subtreemass[self.model.body(OBJECT_BODY).id])
             weight = mass * (self.model.opt.gravity @ palm_matrix())
         radii = np.array([p.radius for p in self.pads])
-        self.grip: GripPlan = grip_plan(
-            demo, self.object_plan, radii, t, load=weight, lift_off=KINDS[self.motion.name] == "step"
-        )
+        lift = KINDS[self.motion.name] == "step"
+        for opposition in OPPOSITION_STEPS:
+            free = self.object_plan.kind == "free"
+            self.grip: GripPlan = grip_plan(
+                demo, self.object_plan, radii, t, load=weight, lift_off=lift, opposition=opposition,
+                hold=free,
+            )  # fmt: skip
+            ik.reset(h.rest_q)
+            for _ in range(300):
+                ik.step(self.pad_targets(ik, k))
+            err = np.linalg.norm(ik.tip_positions() - self.pad_targets(ik, k), axis=1)
+            if not (demo.active & (err > REACH_TOL)).any() or not free:
+                break
+        self.grip_opposition = opposition
         self.expert_targets = self._demo_pose[:, None, :3] + self.grip.rho[..., None] * self.grip.dirs
         self.expert_weights = self.grip.near
-        ik.reset(h.rest_q)
-        for _ in range(300):
-            ik.step(self.pad_targets(ik, k))
-        err = np.linalg.norm(ik.tip_positions() - self.pad_targets(ik, k), axis=1)
         far = demo.active & (err > REACH_TOL)
         if far.any():
             fingers = [h.fingers[i] for i in np.flatnonzero(far)]

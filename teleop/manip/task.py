@@ -32,7 +32,7 @@ from him.motions import Motion, get_motion
 from teleop.hands.description import HandDescription, resolve_hand
 from teleop.hands.sim_hand import VIEW_CAMERA
 from teleop.manip.actuation import tune_servos
-from teleop.manip.contact import apply_options
+from teleop.manip.contact import GRIP_DEADLINE, apply_options, grip_established
 from teleop.manip.demo import Demonstration
 from teleop.manip.objects import (
     OBJECT_BODY,
@@ -246,6 +246,9 @@ class ManipulationTask(GripSetup):
     def step(self, ctrl: npt.ArrayLike) -> None:
         """Advance one control tick with actuator targets ``ctrl`` (n_act,) rad, clipped to the ranges.
 
+        A free object's start weld is let go from the grasp time once the grip is established
+        (:mod:`teleop.manip.objects`).
+
         Raises:
             InvalidInputError: ``ctrl`` of the wrong shape or not finite (the message names the actuator).
             SimulationError: the physics became unstable (:func:`teleop.sim.physics.step_checked`).
@@ -262,7 +265,9 @@ class ManipulationTask(GripSetup):
             )
         self.data.ctrl[self._act] = np.clip(a, self.ctrl_low, self.ctrl_high)
         if self._weld >= 0 and self.data.eq_active[self._weld] and self.t >= self.demo.t_grip - 1e-9:
-            self.data.eq_active[self._weld] = 0
+            late = self.t >= self.demo.t_grip + GRIP_DEADLINE - 1e-9
+            if late or grip_established(self.model, self.data, self._body):
+                self.data.eq_active[self._weld] = 0
         step_checked(self.model, self.data, self.substeps, joints=self._limited)
         self._record()
 

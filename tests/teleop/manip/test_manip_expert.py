@@ -13,7 +13,11 @@ import sim_assets
 from him.motions import MOTIONS
 from teleop.manip import GripExpert, ManipulationTask
 
-SOLVED = [("human", "twiddle"), ("human", "rotary_step"), ("robot", "pinch"), ("robot", "radial_roll")]
+HUMAN_SOLVED = (
+    "pinch", "dynamic_tripod", "twiddle", "radial_roll", "index_roll", "rotary_step", "linear_step"
+)  # fmt: skip
+ROBOT_SOLVED = ("pinch", "dynamic_tripod", "radial_roll", "linear_step")
+SOLVED = [("human", m) for m in HUMAN_SOLVED] + [("robot", m) for m in ROBOT_SOLVED]
 
 
 def _episode(task: ManipulationTask, policy: str, seed: int = 0) -> None:

@@ -22,7 +22,25 @@ One function per section, each printing its own table:
   demonstrator.simulate_session`: the protocol through the hand model and IK, then
   :func:`him.emg.synthesize_emg`), or read from a generated data set with ``--dataset``.
 
-* ``depth``: the Kinect depth section, not written yet (its function joins :data:`SECTIONS`).
+* ``depth`` (:func:`depth_section`): the real Kinect v1 hand crops of ``../shared/data/real/
+  asl_kinect_depth`` (Pugeault & Bowden 2011, user A, mirrored as OpenNI delivers them) against
+  synthetic crops rendered now by :class:`teleop.sim.kinect.KinectCamera` on the desk scene, the
+  demonstrator performing each motion on the reference hand (frames spread over each trial). Per
+  frame, on a tight square crop of the same size (:data:`DEPTH_CROP_PX`) centred on the hand:
+
+  - hand mask from depth: readings within :data:`HAND_DEPTH_MM` of the nearest (2nd percentile)
+    reading, its largest connected component; the silhouette is the mask with its holes filled;
+  - plane-residual SD in 3×3 windows whose 9 pixels all lie on the hand (least-squares plane, 6 dof),
+    mm; interior pixels (all 4 neighbours on the hand) equal to all 4 neighbours; mask raggedness
+    (pixels a 3×3 majority filter changes, per boundary pixel); no-reading pixels inside the silhouette;
+  - projector shadow: per row, the run of no-reading pixels right beside the hand on each side, up to
+    a reading behind the hand; the side of the longer mean run, and the median of its non-empty runs
+    against the parallax ``f·b (1/z_hand − 1/z_behind)`` (z_behind: the first reading past the run);
+    what lies behind the hand: z_behind − z_hand. Measured on the whole frame (the real crop, the
+    synthetic 200 × 200 crop), which a tight crop would cut.
+
+  The medians over frames are printed; bounds: each synthetic statistic within ×1.5 of the real one,
+  holes ≤ 2 × real + 0.5 points, the shadow on the real frames' side.
 """
 
 from __future__ import annotations
@@ -243,9 +261,206 @@ def _fmt(v: object) -> str:
     return f"{v:.2f}" if abs(float(v)) < 10 else f"{v:.1f}"  # type: ignore[arg-type]
 
 
-# The Kinect depth section (real ASL Kinect v1 crops against synthetic crops) is a function of the
-# same form, ``depth_section(args)``, registered here under "depth".
-SECTIONS: dict[str, Callable[[argparse.Namespace], None]] = {"emg": emg_section}
+# ------------------------------------------------------------------------------------------ depth
+DEPTH_CROP_PX = 72
+"""Side of the tight square crop around the hand, for real and synthetic frames alike (px)."""
+HAND_DEPTH_MM = 120.0
+"""The hand mask: readings within this distance of the nearest reading (mm)."""
+KINECT_FB_PX_M = 580.0 * 0.075
+"""f·b of the Kinect v1 (px·m): the parallax of the projector shadow is f·b (1/z_near − 1/z_far)."""
+
+
+def _hand_mask(d: np.ndarray) -> np.ndarray | None:
+    from scipy import ndimage
+
+    valid = d > 0
+    if valid.sum() < 200:
+        return None
+    near = np.percentile(d[valid], 2)
+    mask = valid & (d < near + HAND_DEPTH_MM)
+    lab, n = ndimage.label(mask)
+    if n == 0:
+        return None
+    sizes = ndimage.sum(mask, lab, range(1, n + 1))
+    return lab == 1 + int(np.argmax(sizes))
+
+
+def _tight(d: np.ndarray) -> np.ndarray | None:
+    """The :data:`DEPTH_CROP_PX` square around the hand mask's centroid (None if it does not fit)."""
+    mask = _hand_mask(d)
+    if mask is None:
+        return None
+    rows, cols = np.nonzero(mask)
+    s = DEPTH_CROP_PX
+    if min(d.shape) < s:
+        return None
+    r0 = int(np.clip(round(rows.mean()) - s // 2, 0, d.shape[0] - s))
+    c0 = int(np.clip(round(cols.mean()) - s // 2, 0, d.shape[1] - s))
+    return d[r0 : r0 + s, c0 : c0 + s]
+
+
+def depth_stats(d: np.ndarray) -> dict[str, float] | None:
+    """The statistics of one (H, W) uint16 mm frame (see the module docstring), or None without a hand."""
+    from scipy import ndimage
+
+    crop = _tight(d)
+    mask = None if crop is None else _hand_mask(crop)
+    whole = _hand_mask(d)
+    if mask is None or whole is None or mask.sum() < 100:
+        return None
+    z = crop.astype(np.float64)
+    k3 = np.ones((3, 3))
+    full = ndimage.correlate(mask.astype(float), k3, mode="constant") == 9
+    xs = np.array([[-1, 0, 1]] * 3, float)
+    s0 = ndimage.correlate(z, k3, mode="constant")
+    s2 = ndimage.correlate(z * z, k3, mode="constant")
+    sx = ndimage.correlate(z, xs, mode="constant")
+    sy = ndimage.correlate(z, xs.T, mode="constant")
+    ssr = s2 - s0 * s0 / 9 - sx * sx / 6 - sy * sy / 6
+    resid = np.sqrt(np.maximum(ssr[full], 0) / 6)
+    nb = ndimage.correlate(mask.astype(float), np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]]), mode="constant")
+    interior = mask & (nb == 4)
+    eq = np.ones_like(mask)
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        eq &= z == np.roll(z, (dr, dc), axis=(0, 1))
+    majority = ndimage.correlate(mask.astype(float), k3, mode="constant") >= 5
+    boundary = mask & ~ndimage.binary_erosion(mask)
+    sil = ndimage.binary_fill_holes(mask)
+    holes = sil & (crop == 0)
+    shadow = {"left": [], "right": []}
+    pred, behind = [], []
+    # The shadow on the whole frame: a tight crop cuts it off.
+    z_hand = float(np.median(d[whole]))
+    for r in np.flatnonzero(whole.any(axis=1)):
+        cols = np.flatnonzero(whole[r])
+        for side, start, step in (("left", cols[0] - 1, -1), ("right", cols[-1] + 1, 1)):
+            c, n = start, 0
+            while 0 <= c < d.shape[1] and d[r, c] == 0:
+                c, n = c + step, n + 1
+            if 0 <= c < d.shape[1] and d[r, c] > z_hand + HAND_DEPTH_MM:
+                shadow[side].append(n)
+                zb = float(d[r, c])
+                behind.append(zb - z_hand)
+                if n > 0:
+                    pred.append((side, KINECT_FB_PX_M * (1e3 / z_hand - 1e3 / zb)))
+    mean = {k: float(np.mean(v)) if v else 0.0 for k, v in shadow.items()}
+    side = "right" if mean["right"] > mean["left"] else "left"
+    runs = [n for n in shadow[side] if n > 0]
+    return {
+        "resid_mm": float(np.median(resid)) if resid.size else float("nan"),
+        "equal4": float(np.mean(eq[interior])) if interior.any() else float("nan"),
+        "ragged": float(np.sum(majority != mask) / max(boundary.sum(), 1)),
+        "holes": float(holes.sum() / sil.sum()),
+        "shadow_right": 1.0 if side == "right" else 0.0,
+        "shadow_px": float(np.median(runs)) if runs else 0.0,
+        "shadow_pred_px": float(np.median([p for k, p in pred if k == side])) if runs else float("nan"),
+        "behind_m": float(np.median(behind)) / 1e3 if behind else float("nan"),
+        "z_hand_m": z_hand / 1e3,
+    }
+
+
+def real_depth_frames(quick: bool) -> Iterable[np.ndarray]:
+    """The real ASL Kinect v1 hand crops (uint16 mm); every 4th frame with ``quick``."""
+    from PIL import Image
+
+    root = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "real" / "asl_kinect_depth"
+    paths = sorted(root.glob("A/*/depth_*.png"))
+    if not paths:
+        raise SystemExit(f"real Kinect crops unavailable: no PNG under {root.resolve()}")
+    for p in paths[:: 4 if quick else 1]:
+        yield np.asarray(Image.open(p)).astype(np.uint16)
+
+
+def synthetic_depth_frames(args: argparse.Namespace) -> Iterable[np.ndarray]:
+    """Palm-centred 200 × 200 crops of the demonstrator performing each motion (uint16 mm)."""
+    from him.motions import MOTIONS
+    from teleop.generate.demonstrator import perform, pose_scene
+    from teleop.sim.hand import HandModel
+    from teleop.sim.ik import FingertipIK
+    from teleop.sim.kinect import KinectCamera
+
+    hand = HandModel()
+    ik = FingertipIK(hand.model, dt=0.01)
+    phases = (0.3, 0.7) if args.quick else (0.1, 0.3, 0.5, 0.7, 0.9)
+    with KinectCamera(hand.model, rng=args.seed) as camera:
+        for m in MOTIONS:
+            trial = perform(hand, ik, m.id)
+            for ph in phases:
+                i = min(int(ph * (len(trial.t) - 1)), len(trial.t) - 1)
+                pose = trial.primitive.object_pose(trial.t[i : i + 1])
+                pose_scene(hand, trial.q[i], m.object, None if pose is None else pose[0])
+                mujoco_forward(hand)
+                yield camera.render_crop(hand.data, rgb=False).depth_mm
+
+
+def mujoco_forward(hand: object) -> None:
+    import mujoco
+
+    mujoco.mj_forward(hand.model, hand.data)  # type: ignore[attr-defined]
+
+
+def _median_stats(frames: Iterable[np.ndarray]) -> tuple[dict[str, float], int]:
+    rows = [s for s in map(depth_stats, frames) if s is not None]
+    return {k: float(np.nanmedian([r[k] for r in rows])) for k in rows[0]}, len(rows)
+
+
+def depth_section(args: argparse.Namespace) -> None:
+    """Print the depth table: real Kinect v1 hand crops against synthetic ones, same statistics."""
+    t0 = time.perf_counter()
+    real, n_real = _median_stats(real_depth_frames(args.quick))
+    t1 = time.perf_counter()
+    synth, n_synth = _median_stats(synthetic_depth_frames(args))
+    t2 = time.perf_counter()
+    print(
+        f"Kinect depth: real Kinect v1 ASL crops ({n_real} frames, {t1 - t0:.1f} s) vs synthetic "
+        f"(demonstrator, {n_synth} frames, seed {args.seed}, {t2 - t1:.1f} s); medians over frames of "
+        f"{DEPTH_CROP_PX}×{DEPTH_CROP_PX} px crops around the hand"
+    )
+
+    def ratio(key: str) -> str:
+        r, s = real[key], synth[key]
+        return "ok" if r > 0 and 1 / 1.5 <= s / r <= 1.5 else "OUT"
+
+    hole_ok = "ok" if synth["holes"] <= 2 * real["holes"] + 0.005 else "OUT"
+    side = {1.0: "right", 0.0: "left"}
+    rows = [
+        (
+            "plane-residual SD, 3×3 on the hand, mm",
+            real["resid_mm"],
+            synth["resid_mm"],
+            "×1.5",
+            ratio("resid_mm"),
+        ),
+        ("interior px equal to all 4 neighbours", real["equal4"], synth["equal4"], "×1.5", ratio("equal4")),
+        ("mask raggedness (per boundary px)", real["ragged"], synth["ragged"], "×1.5", ratio("ragged")),
+        ("no-reading px inside silhouette, %", 100 * real["holes"], 100 * synth["holes"], "2r+0.5", hole_ok),
+        (
+            "projector shadow side",
+            side[round(real["shadow_right"])],
+            side[round(synth["shadow_right"])],
+            "same",
+            "ok" if round(real["shadow_right"]) == round(synth["shadow_right"]) else "OUT",
+        ),
+        ("shadow width, px", real["shadow_px"], synth["shadow_px"], "", ""),
+        (
+            "  parallax f·b(1/z_hand − 1/z_behind), px",
+            real["shadow_pred_px"],
+            synth["shadow_pred_px"],
+            "",
+            "",
+        ),
+        ("hand depth, m", real["z_hand_m"], synth["z_hand_m"], "", ""),
+        ("behind the hand (z_behind − z_hand), m", real["behind_m"], synth["behind_m"], "", "scene"),
+    ]
+    print(f"| {'statistic':<44} | {'real Kinect':>11} | {'synthetic':>11} | {'bound':>6} | {'':>5} |")
+    print(f"|{'-' * 46}|{'-' * 13}|{'-' * 13}|{'-' * 8}|{'-' * 7}|")
+    for name, r, s, bound, verdict in rows:
+        fr = r if isinstance(r, str) else f"{r:.3f}"
+        fs = s if isinstance(s, str) else f"{s:.3f}"
+        print(f"| {name:<44} | {fr:>11} | {fs:>11} | {bound:>6} | {verdict:>5} |")
+
+
+SECTIONS: dict[str, Callable[[argparse.Namespace], None]] = {"emg": emg_section, "depth": depth_section}
 """The benchmark's sections by name, in the order they run."""
 
 

@@ -61,6 +61,16 @@ def _hand_length(text: str) -> float:
     return v
 
 
+def _export_format(text: str) -> str:
+    from teleop.generate.export import EXPORT_FORMATS
+
+    if text not in EXPORT_FORMATS:
+        raise argparse.ArgumentTypeError(
+            f"unknown export format {text!r}; expected one of: {', '.join(EXPORT_FORMATS)}"
+        )
+    return text
+
+
 # -- interruptions -----------------------------------------------------------------------------------
 class _Terminated(KeyboardInterrupt):
     """SIGTERM, turned into an exception so that clean-up code runs."""
@@ -91,6 +101,10 @@ def _interrupted(args: argparse.Namespace, exc: KeyboardInterrupt, what: str) ->
 def _cmd_generate(args: argparse.Namespace) -> int:
     from teleop.generate.dataset import generate_dataset
 
+    if args.export is not None:
+        from teleop.generate.export import check_export_dir
+
+        check_export_dir(args.out, overwrite=args.overwrite)  # before hours of generation
     picture = Path(args.out) / "motions.png"
     if args.pictures and Path(args.out).is_dir():
         from teleop.generate.snapshot import check_snapshot_target
@@ -118,6 +132,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
                 scheduler=args.scheduler,
                 overwrite=args.overwrite,
                 progress=not args.quiet,
+                export=args.export,
             )
     except KeyboardInterrupt as exc:
         return _interrupted(args, exc, f"the partial data set was removed and {args.out} left as it was")
@@ -167,6 +182,13 @@ def register_generate(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address: run subjects on its workers")
     p.add_argument("--overwrite", action="store_true", help="replace an existing data set or non-empty dir")
     p.add_argument("--no-rgb", action="store_true", help="store depth crops only")
+    p.add_argument(
+        "--export",
+        type=_export_format,
+        metavar="FORMAT",
+        help="also write frames and ground truth for ML to OUT/export: png (16-bit depth PNGs in mm, "
+        "label PNGs, keypoints JSON per sequence) or npz (one stack per sequence)",
+    )
     p.add_argument("--pictures", action="store_true", help="also write OUT/motions.png, a picture per motion")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_generate)

@@ -5,14 +5,19 @@ The kernels are single-threaded (``nogil``, so that threads of their own may run
 compiled once per machine: the machine code is cached on disk (``cache=True``, numba's usual cache
 directories or ``NUMBA_CACHE_DIR``); where no cache directory is writable they are compiled per process.
 
-Two passes over the image, the same arithmetic as the numpy path in float32 and the same random bits:
+The passes over the image, the same arithmetic as the numpy path (float32; window sums in float64 prefix
+sums of the same order) and the same random bits:
 
+0. The noise field, correlated over the window: :func:`him.depth.disparity.correlated_noise`, the
+   same code as the numpy path (one OpenCV separable filter, compiled).
 1. :func:`quantise_frame`, row by row: ideal disparity of the whole frame, then per row the projector
-   shadow scan, cos²θ from the one-sided disparity gradients, Nguyen's σz, the Gaussian noise (inverse-CDF
-   table indexed by 16-bit draws), rounding to the disparity grid, the validity tests and the reading
-   ``f·b / level`` (m, or whole mm). Shadow scan and table look-ups share one serial loop; the rest is
+   shadow scan, cos²θ from the one-sided disparity gradients, Nguyen's σz times the noise field,
+   rounding to the disparity grid, the validity tests and the reading ``f·b / level`` (m, or whole
+   mm). The shadow scan and the copy of the row's noise share one serial loop; the rest is
    branch-free and vectorised (numpy's error model: x/0 gives ±inf or NaN as in numpy, no exception).
-2. :func:`resample_frame`: each output pixel takes the reading at its jittered position (clamped to the
+2. :func:`window_filter`, one pass: the window's reading count and the mean and variance of its ideal
+   disparity; no reading where it sees too few dots or the pixel is on its minority surface.
+3. :func:`resample_frame`: each output pixel takes the reading at its jittered position (clamped to the
    image, i.e. borders replicate), into uint16 mm or float32 m.
 
 The one difference from the numpy path: θ = arccos(cos θ) is a polynomial (Abramowitz & Stegun 4.4.46,
@@ -31,6 +36,7 @@ from typing import Literal
 import numpy as np
 
 from him._validation import format_choices
+from him.depth.disparity import correlated_noise
 from him.depth.incidence import IncidenceWorkspace
 from him.errors import InvalidInputError
 
@@ -43,6 +49,7 @@ __all__ = [
     "quantise_frame",
     "resample_frame",
     "resolve_backend",
+    "window_filter",
 ]
 
 log = logging.getLogger(__name__)
@@ -69,8 +76,7 @@ _TWELFTH = np.float32(1 / 12)
 
 def quantise_frame(
     z: np.ndarray,
-    bits: np.ndarray,
-    gauss: np.ndarray,
+    field: np.ndarray,
     cols: np.ndarray,
     uc: np.ndarray,
     vc: np.ndarray,
@@ -91,8 +97,8 @@ def quantise_frame(
 
     Args:
         z: (H, W) float32 C-contiguous ideal depth, metres.
-        bits: (≥ H·W,) uint16 random draws, one per pixel in row-major order.
-        gauss: (65536,) float32 standard normal deviates by inverse CDF.
+        field: (H, W) float32 unit noise, correlated over the window
+            (:func:`him.depth.disparity.correlated_noise`).
         cols: (W,) float32 column index in disparity steps.
         uc, vc: (W,), (H,) float32 ``u − cx`` and ``v − cy``, pixels.
         q2: (H, W) float32 squared norm of the ray ``(x, y, 1)``.
@@ -121,22 +127,21 @@ def quantise_frame(
         up = disp[v - 1] if v > 0 else dr
         dn = disp[v + 1] if v + 1 < h else dr
         # Projector shadow: the projector column, rounded to the step, against its running extreme.
-        # The same (serial) loop looks up the Gaussian deviates, which does not vectorise either.
-        row = v * w
+        # The same (serial) loop copies the row's noise.
         if right:
             run = np.int32(2**31 - 1)
             for u in range(w - 1, -1, -1):
                 p = np.int32(np.rint(cols[u] - dr[u]))
                 lit[u] = p <= run
                 run = min(run, p)
-                noise[u] = gauss[bits[row + u]]
+                noise[u] = field[v, u]
         else:
             run = np.int32(-(2**31))
             for u in range(w):
                 p = np.int32(np.rint(cols[u] + dr[u]))
                 lit[u] = p >= run
                 run = max(run, p)
-                noise[u] = gauss[bits[row + u]]
+                noise[u] = field[v, u]
         # Horizontal gradient: of the forward and backward difference the smaller (ties: forward).
         fwd = dr[1] - dr[0]
         gu[0] = fwd if abs(fwd) <= inf else inf
@@ -170,6 +175,71 @@ def quantise_frame(
             val = np.rint(val) if mm else val
             ok = (zz >= z_min) & (zz <= z_hi) & (c2 >= cos2_min) & (q >= dq_min) & lit[u]
             out[v, u] = val if ok else _ZERO
+
+
+def window_filter(
+    reading: np.ndarray,
+    disp: np.ndarray,
+    k: int,
+    min_count: np.ndarray,
+    ratio: float,
+    row: np.ndarray,
+    cols: np.ndarray,
+) -> None:
+    """Zero the readings whose window has too few dots or puts them on its minority surface.
+
+    One pass for the three window sums of :func:`him.depth.disparity.window_keep` (the reading count
+    ``n`` and the sums of the ideal disparity ``d`` and of ``d²`` over the pixels with a reading): per
+    row the float64 prefix sums along the row, whose ``k``-px differences accumulate down the columns;
+    then per row the ``k``-row differences of those and the test. The additions are those of
+    :func:`him.depth.disparity.box_sum` in the same order, so the results are identical.
+
+    Args:
+        reading: (H, W) float32 readings, 0 = no reading; zeroed in place.
+        disp: (H, W) float32 ideal disparity.
+        k: window side, pixels (odd).
+        min_count: (H, W) float64 least reading count per window.
+        ratio: the mixed-depth ratio.
+        row: (3, W + 1) float64 scratch; cols: (3, H + 1, W) float64 scratch.
+    """
+    h, w = reading.shape
+    r = k // 2
+    for u in range(w):
+        cols[0, 0, u] = 0.0
+        cols[1, 0, u] = 0.0
+        cols[2, 0, u] = 0.0
+    row[0, 0] = 0.0
+    row[1, 0] = 0.0
+    row[2, 0] = 0.0
+    for v in range(h):
+        a0 = 0.0
+        a1 = 0.0
+        a2 = 0.0
+        for u in range(w):
+            ok = reading[v, u] > 0
+            x = np.float64(disp[v, u]) if ok else 0.0
+            a0 += 1.0 if ok else 0.0
+            a1 += x
+            a2 += x * x
+            row[0, u + 1] = a0
+            row[1, u + 1] = a1
+            row[2, u + 1] = a2
+        for u in range(w):
+            hi, lo = min(u + r + 1, w), max(u - r, 0)
+            cols[0, v + 1, u] = cols[0, v, u] + (row[0, hi] - row[0, lo])
+            cols[1, v + 1, u] = cols[1, v, u] + (row[1, hi] - row[1, lo])
+            cols[2, v + 1, u] = cols[2, v, u] + (row[2, hi] - row[2, lo])
+    for v in range(h):
+        hi, lo = min(v + r + 1, h), max(v - r, 0)
+        for u in range(w):
+            if reading[v, u] > 0:
+                nn = cols[0, hi, u] - cols[0, lo, u]
+                m = (cols[1, hi, u] - cols[1, lo, u]) / nn
+                var = (cols[2, hi, u] - cols[2, lo, u]) / nn - m * m
+                e = m - np.float64(disp[v, u])
+                minority = (var > (ratio * m) * (ratio * m)) and (e * e > var)
+                if nn < min_count[v, u] or minority:
+                    reading[v, u] = 0
 
 
 def resample_frame(
@@ -221,6 +291,8 @@ class CompiledFrame:
         right: projector on the camera's right.
         gauss: (65536,) float32 Gaussian table.
         lateral: (dv, du) rounded lateral offsets of each 16-bit draw, or None for no jitter.
+        window: the correlation window's side (px), the shape of the white noise drawn, the least
+            reading count per pixel (H, W) and the mixed-depth ratio (:mod:`him.depth.disparity`).
     """
 
     def __init__(
@@ -232,11 +304,16 @@ class CompiledFrame:
         right: bool,
         gauss: np.ndarray,
         lateral: tuple[np.ndarray, np.ndarray] | None,
+        window: tuple[int, np.ndarray, np.ndarray, float],
     ) -> None:
         h, w = incidence.height, incidence.width
         self._k = kernels
+        self._gauss = gauss
+        self._window = window
+        self._row = np.empty((3, w + 1), np.float64)
+        self._cols = np.empty((3, h + 1, w), np.float64)
+        self._field = np.empty((h, w), np.float32)
         self._args = (
-            gauss,
             cols,
             incidence.uc,
             np.ascontiguousarray(incidence.vc.ravel()),
@@ -269,17 +346,23 @@ class CompiledFrame:
             self._right,
             out.dtype == np.uint16,
         )
-        self._k.quantise_frame(z, bits, *self._args, *scalars, self._disp, *self._rows, self._reading)
+        k, white_shape, min_count, ratio = self._window
+        n_white = white_shape[0] * white_shape[1]
+        white = np.take(self._gauss, bits[:n_white]).reshape(white_shape)
+        correlated_noise(white, k, self._field)
+        self._k.quantise_frame(z, self._field, *self._args, *scalars, self._disp, *self._rows, self._reading)
+        self._k.window_filter(self._reading, self._disp, k, min_count, ratio, self._row, self._cols)
         if self._lateral is None:
             np.copyto(out, self._reading, casting="unsafe")
         else:
-            self._k.resample_frame(self._reading, bits[n : 2 * n], *self._lateral, out)
+            self._k.resample_frame(self._reading, bits[n_white : n_white + n], *self._lateral, out)
         return out
 
 
 @lru_cache(maxsize=1)
 def load_kernels() -> SimpleNamespace | None:
-    """The compiled kernels (``.quantise_frame``, ``.resample_frame``), or None when numba is missing.
+    """The compiled kernels (``.quantise_frame``, ``.window_filter``, ``.resample_frame``), or None when
+    numba is missing.
 
     Compilation happens on the first call of each kernel (about 2 s), or loads from the disk cache.
     """
@@ -288,7 +371,7 @@ def load_kernels() -> SimpleNamespace | None:
     except ImportError:
         return None
     kernels = {}
-    for fn in (quantise_frame, resample_frame):
+    for fn in (quantise_frame, window_filter, resample_frame):
         try:
             kernels[fn.__name__] = numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
         except RuntimeError as exc:  # no writable cache directory: compile in every process

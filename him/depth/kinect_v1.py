@@ -34,6 +34,16 @@ class KinectV1Params:
         z_min_m, z_max_m: working range, metres (readings up to 65.535 m fit uint16 mm).
         max_incidence_deg: no reading above this angle between camera ray and normal, in (0, 90).
         projector_side: ``"right"`` (+x, the Kinect v1: shadows left of objects) or ``"left"``.
+        window_px: side of the correlation window over which the sensor estimates disparity, pixels
+            (odd, 3–31; about 9 on the Kinect v1): the noise is correlated over it and it decides
+            which pixels read (:mod:`him.depth.disparity`).
+        min_dot_fraction: least fraction of the window (its part inside the image) whose pixels carry
+            a readable pattern (lit, in range, not grazing) for the pixel to read, in (0, 1].
+        mixed_depth_ratio: relative spread of disparity in the window, σ_d / mean d, above which the
+            window straddles depths and a pixel on the minority surface reads nothing, in (0, 1).
+
+    The lateral jitter defaults to 0: the correlation window replaces it as the model of the edges
+    (a jitter of independent pixels frays the silhouette, which a real Kinect v1 frame does not show).
     """
 
     baseline_m: float = 0.075
@@ -42,13 +52,27 @@ class KinectV1Params:
     sigma_quad_m: float = 0.0019
     sigma_z0_m: float = 0.4
     sigma_angle_m: float = 0.0001
-    lateral_sigma_px: float = 0.8
+    lateral_sigma_px: float = 0.0
     z_min_m: float = 0.4
     z_max_m: float = 4.0
     max_incidence_deg: float = 80.0
     projector_side: ProjectorSide = "right"
+    window_px: int = 9
+    min_dot_fraction: float = 0.5
+    mixed_depth_ratio: float = 0.02
 
     def __post_init__(self) -> None:
+        k = self.window_px
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not (3 <= k <= 31 and k % 2):
+            raise InvalidInputError(
+                f"window_px must be an odd integer from 3 to 31 pixels (the Kinect v1: about 9), got {k!r}"
+            )
+        f = self.min_dot_fraction
+        if not (isinstance(f, (int, float)) and 0 < f <= 1):
+            raise InvalidInputError(f"min_dot_fraction must be in (0, 1], got {f!r}")
+        f = self.mixed_depth_ratio
+        if not (isinstance(f, (int, float)) and 0 < f < 1):
+            raise InvalidInputError(f"mixed_depth_ratio must be in (0, 1), got {f!r}")
         for name in ("baseline_m", "disparity_step_px", "z_min_m", "z_max_m"):
             check_positive(getattr(self, name), name)
         for name in ("sigma_base_m", "sigma_quad_m", "sigma_z0_m", "sigma_angle_m", "lateral_sigma_px"):
@@ -68,7 +92,7 @@ class KinectV1Params:
 
 
 KINECT_V1_PARAMS = KinectV1Params()
-"""The Kinect v1 (b = 7.5 cm, 1/8 px disparity, Nguyen et al.'s σz, 0.8 px lateral, 0.4–4 m, 80°)."""
+"""The Kinect v1 (b = 7.5 cm, 1/8 px disparity, Nguyen et al.'s σz, 9 × 9 window, 0.4–4 m, 80°)."""
 
 
 def _float_array(x: npt.ArrayLike, name: str) -> np.ndarray:

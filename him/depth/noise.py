@@ -16,9 +16,17 @@ The model, applied to an ideal depth image ``z`` (metres along the optical axis)
    variance ``max(σz² − Δ²/12, 0)`` (in the disparity domain) is added before quantisation, so the
    total spread of the readings matches σz (Sheppard's correction; the added noise is ≥ 0.44 Δ in
    0.4–4 m, where that correction holds).
-4. **Lateral noise**: each output pixel reads the quantised depth at a position jittered by a Gaussian
-   of ``lateral_sigma_px`` (0.8 px, Nguyen et al.'s value below 60°) per axis, rounded to the nearest
-   pixel; this frays depth and shadow edges as on a real Kinect. Image borders replicate.
+   The noise is not drawn per pixel: the sensor estimates disparity by correlating a window of
+   ``window_px`` × ``window_px`` pixels (9 × 9), so the unit deviates are summed over that window
+   (:mod:`him.depth.disparity`): a smooth field that keeps each pixel's spread at σz but turns the
+   quantisation into the plateaus and staircases of a real frame.
+4. **Correlation window** (:mod:`him.depth.disparity`): no reading where fewer than
+   ``min_dot_fraction`` of the window's pixels see the pattern, or where the window straddles two
+   depths and the pixel's own surface is its minority.
+5. **Lateral noise** (off by default; the window models the edges): each output pixel reads the
+   quantised depth at a position jittered by a Gaussian of ``lateral_sigma_px`` per axis (Nguyen et
+   al. measured 0.8 px below 60°, which includes the window's own edge error), rounded to the nearest
+   pixel. Image borders replicate.
 
 Output: (H, W) uint16 millimetres, 0 = no reading (the Kinect/OpenNI convention).
 
@@ -31,16 +39,18 @@ Gaussian; both take their bits from ``rng.bit_generator``, several times faster 
 ``rng.standard_normal``. The arithmetic runs in float32 over bands of rows small enough to stay in
 cache. :class:`KinectDepthSimulator` keeps its buffers between frames (one instance per thread).
 
-Backends: with numba installed the model runs as two compiled passes over the image
-(:mod:`him.depth._kernels`, about 4× faster: ~2 ms per 640 × 480 frame on one core), the same arithmetic
+Backends: with numba installed the model runs as compiled passes over the image
+(:mod:`him.depth._kernels`: ~5 ms per 640 × 480 frame and ~1.3 ms per 208 × 208 crop on one core,
+against ~25 and ~3 ms for numpy), with the same noise field (one OpenCV filter) and the same arithmetic
 on the same random bits; it differs from the numpy path only in the last float32 bit of arccos, so a
 reading rarely moves to the neighbouring disparity level. ``backend="auto"`` (the default, or the
 environment variable ``HIM_DEPTH_BACKEND``) takes it when numba imports and the numpy path otherwise;
 ``"numpy"`` and ``"numba"`` force one.
 
-Crops: pass the crop with ``intrinsics.cropped(origin, size)``. Everything is exact on a crop except
-the projector shadow: an occluder outside the crop's edge facing the projector is not seen. Bands of
-full rows are exact.
+Crops: pass the crop with ``intrinsics.cropped(origin, size)``. Within ``window_px // 2`` pixels of a
+crop's edge the window sees only the crop (pass a crop that much larger and cut it for exact edges);
+and an occluder outside the crop's edge facing the projector casts no shadow into it. Bands of full
+rows are exact.
 """
 
 from __future__ import annotations
@@ -57,6 +67,7 @@ from him._validation import check_positive
 from him.depth._checks import check_int
 from him.depth._kernels import BACKENDS, Backend, CompiledFrame, load_kernels, resolve_backend
 from him.depth.camera import MAX_IMAGE_SIZE_PX, CameraIntrinsics
+from him.depth.disparity import correlated_noise, in_image_counts, noise_margin, window_keep
 from him.depth.incidence import IncidenceWorkspace
 from him.depth.kinect_v1 import KINECT_V1_PARAMS, KinectV1Params, depth_step, quantize_depth, sigma_z
 from him.depth.shadow import shadow_from_disparity
@@ -153,7 +164,11 @@ class KinectDepthSimulator:
         lateral = _lateral_offsets(float(params.lateral_sigma_px)) if params.lateral_sigma_px > 0 else None
         if lateral is not None and not (lateral[0].any() or lateral[1].any()):
             lateral = None  # jitter too small to move a pixel
-        self._n_bits = (2 if lateral is not None else 1) * h * w
+        e = noise_margin(params.window_px)
+        self._white_shape = (h + 2 * e, w + 2 * e)
+        self._n_white = self._white_shape[0] * self._white_shape[1]
+        self._n_bits = self._n_white + (h * w if lateral is not None else 0)
+        self._min_count = params.min_dot_fraction * in_image_counts((h, w), params.window_px)
         self.backend = resolve_backend(backend)
         log.debug("Kinect sensor model for %d × %d px: %s backend", w, h, self.backend)
         if self.backend == "numba":
@@ -164,13 +179,17 @@ class KinectDepthSimulator:
             )
             ws = IncidenceWorkspace(intrinsics, 1)
             right = params.projector_side == "right"
-            self._fast = CompiledFrame(load_kernels(), ws, self._cols, consts, right, self._gauss, lateral)
+            window = (params.window_px, self._white_shape, self._min_count, params.mixed_depth_ratio)
+            self._fast = CompiledFrame(
+                load_kernels(), ws, self._cols, consts, right, self._gauss, lateral, window
+            )
             return
         self._rows = rows = min(int(band_rows), h)
         self._inc = IncidenceWorkspace(intrinsics, rows)
         self._z = np.empty((h, w), np.float32)
         self._disp = np.empty((h, w), np.float32)
         self._hit = np.empty((h, w), bool)
+        self._field = np.empty((h, w), np.float32)
         self._f = [np.empty((rows, w), np.float32) for _ in range(4)]
         self._i = [np.empty((rows, w), np.int32) for _ in range(2)]
         self._b = [np.empty((rows, w), bool) for _ in range(2)]
@@ -243,9 +262,13 @@ class KinectDepthSimulator:
             hit &= z < far_eff
             np.logical_not(hit, out=hit)
             np.copyto(disp, 0, where=hit)
+            white = np.take(self._gauss, bits[: self._n_white]).reshape(self._white_shape)
+            field = correlated_noise(white, p.window_px, self._field)
             for r0 in range(0, h, self._rows):
                 r1 = min(r0 + self._rows, h)
-                self._band(z, r0, r1, bits[r0 * w : r1 * w], z_hi, interior[r0:r1])
+                self._band(z, r0, r1, field[r0:r1], z_hi, interior[r0:r1])
+            keep = window_keep(interior, disp, p.window_px, self._min_count, p.mixed_depth_ratio)
+            np.copyto(interior, 0, where=~keep)
         out = np.empty((h, w), dtype)
         if not self._r:
             out[...] = interior
@@ -255,12 +278,12 @@ class KinectDepthSimulator:
         pad[r + h :, r : r + w] = pad[r + h - 1, r : r + w]
         pad[:, :r] = pad[:, r : r + 1]
         pad[:, r + w :] = pad[:, r + w - 1 : r + w]
-        np.take(self._lateral, bits[n : 2 * n], out=self._idx, mode="clip")
+        np.take(self._lateral, bits[self._n_white : self._n_white + n], out=self._idx, mode="clip")
         self._idx += self._base
         np.take(pad.reshape(-1), self._idx, out=out.reshape(-1), mode="clip")
         return out
 
-    def _band(self, z: np.ndarray, r0: int, r1: int, bits: np.ndarray, z_hi: float, out: np.ndarray) -> None:
+    def _band(self, z: np.ndarray, r0: int, r1: int, noise: np.ndarray, z_hi: float, out: np.ndarray) -> None:
         """Rows ``r0:r1``: validity, noise and quantisation into ``out`` (uint16 mm or float32 m)."""
         p, n = self.params, r1 - r0
         zb, db = z[r0:r1], self._disp[r0:r1]
@@ -295,8 +318,7 @@ class KinectDepthSimulator:
         f4 -= np.float32(1 / 12)  # the quantiser's own variance, in steps²
         np.maximum(f4, 0, out=f4)
         np.sqrt(f4, out=f4)
-        np.take(self._gauss, bits, out=f1.reshape(-1), mode="clip")
-        f4 *= f1
+        f4 *= noise
         f4 += db
         np.rint(f4, out=f4)
         np.greater_equal(f4, self._dq_min, out=tmp)

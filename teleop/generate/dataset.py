@@ -5,6 +5,9 @@ when a scheduler address is given (joblib's ``dask`` backend; install the ``clus
 subject's file is written atomically; the whole data set is assembled in a staging directory beside
 the output and moved into place only once every subject has succeeded, so an interrupted or failed
 run leaves no half data set and never destroys a previous one.
+
+With ``export``, every subject's frames and ground truth are also written for ML
+(:mod:`teleop.generate.export`) into the staging directory and moved to ``out/export`` with the rest.
 """
 
 from __future__ import annotations
@@ -53,12 +56,27 @@ class DatasetResult(NamedTuple):
 
 
 def generate_subject(
-    protocol: Protocol, subject_id: int, seed: int, directory: str | os.PathLike[str]
+    protocol: Protocol,
+    subject_id: int,
+    seed: int,
+    directory: str | os.PathLike[str],
+    export: str | None = None,
 ) -> ManifestEntry:
-    """Simulate one subject's session and write it to ``directory``; returns its manifest entry."""
+    """Simulate one subject's session and write it to ``directory``; returns its manifest entry.
+
+    With ``export`` (one of :data:`teleop.generate.export.EXPORT_FORMATS`), the frames and their
+    ground truth are also written under ``directory/export``.
+    """
     from teleop.generate.demonstrator import simulate_session  # imported in the worker process
 
-    rec = simulate_session(protocol, subject_id, seed)
+    sink = None
+    if export is not None:
+        from teleop.generate.export import EXPORT_DIR, SubjectExporter
+
+        sink = SubjectExporter(Path(directory) / EXPORT_DIR, export, subject_id)
+    rec = simulate_session(protocol, subject_id, seed, frame_sink=sink)
+    if sink is not None:
+        sink.close()
     path = write_recording(Path(directory) / recording_filename(subject_id), rec)
     return manifest_entry(path, rec)
 
@@ -182,6 +200,7 @@ def generate_dataset(
     scheduler: str | None = None,
     overwrite: bool = False,
     progress: bool = True,
+    export: str | None = None,
 ) -> DatasetResult:
     """Generate the data set of ``protocol`` into directory ``out``.
 
@@ -202,13 +221,23 @@ def generate_dataset(
         scheduler: address of a Dask scheduler (``tcp://host:8786``) to run the subjects on its workers.
         overwrite: allow replacing the content described above.
         progress: show a progress bar over subjects.
+        export: also export frames and ground truth for ML in this format (``png`` or ``npz``, see
+            :mod:`teleop.generate.export`) to ``out/export``; needs ``frames="all"`` or ``"key"``
+            alike (the recording's frames are exported).
 
     Raises:
-        InvalidInputError: a bad ``seed`` or ``n_jobs``; the output directory is refused, lies under a
-            file or cannot be written; or the scheduler cannot be reached.
+        InvalidInputError: a bad ``seed``, ``n_jobs`` or ``export`` format (the message lists the
+            formats); the output directory is refused, lies under a file or cannot be written; an
+            export already in ``out/export`` without ``overwrite``; or the scheduler cannot be
+            reached.
     """
     _check_arguments(seed, n_jobs)
     out = Path(out)
+    if export is not None:
+        from teleop.generate.export import check_export_dir, check_export_format
+
+        check_export_format(export)
+        check_export_dir(out, overwrite=overwrite)
     check_output_dir(out, overwrite=overwrite)  # refuse early, before any work
     staging = _make_staging(out)
     t0 = time.perf_counter()
@@ -217,7 +246,9 @@ def generate_dataset(
     try:
         with _Interrupts() as interrupts, _backend(scheduler, n_jobs) as jobs:
             tasks = (
-                joblib.delayed(generate_subject)(protocol, sid, seed, str(staging))
+                joblib.delayed(generate_subject)(protocol, sid, seed, str(staging), export)
+                if export is not None
+                else joblib.delayed(generate_subject)(protocol, sid, seed, str(staging))
                 for sid in range(protocol.n_subjects)
             )
             with _spawning_without_ctrl_c(jobs if scheduler is None else 1):
@@ -237,6 +268,17 @@ def generate_dataset(
         prepare_output_dir(out, overwrite=overwrite)
         for e in entries:
             os.replace(staging / e.file, out / e.file)
+        if export is not None:
+            from teleop.generate.export import EXPORT_DIR, install_export
+
+            install_export(
+                staging / EXPORT_DIR,
+                out,
+                export,
+                sum(e.n_frames for e in entries),
+                protocol.crop_size,
+                seed,
+            )
         write_manifest(
             out,
             entries,

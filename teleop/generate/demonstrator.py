@@ -6,6 +6,15 @@ synthetic sEMG; the Kinect renders colour and depth crops centred on the palm at
 with the trial's object following its scripted pose (mocap). Everything comes out as one
 :class:`him.data.Recording` with ground truth (trial table, per-sample labels, joint angles).
 
+The demonstrator is a seated person (:func:`teleop.sim.scene.place_person`): the torso at the
+subject's body distance behind the hand, the right arm reaching the wrist, so the background of the
+hand is the body, then the room. Each subject puts the Kinect down a little differently (camera
+position and aim, ``Protocol.camera_*_sd``) and holds the hand their own way (``wrist_*_sd``).
+
+With a ``frame_sink``, :func:`simulate_session` also computes every frame's ground truth
+(:class:`teleop.sim.ground_truth.FrameTruth`: part labels, 21 keypoints, ideal depth) and hands it
+over frame by frame, so that a long session never holds its ground truth in memory.
+
 Randomness: the data set's seed and the subject id determine everything (``np.random.SeedSequence``),
 so a session is reproducible and independent of which worker computes it.
 """
@@ -14,6 +23,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+from collections.abc import Callable
 from typing import NamedTuple
 
 import mujoco
@@ -27,13 +37,15 @@ from him.joints import CANONICAL_JOINTS
 from him.motions import REST_LABEL, get_motion
 from teleop.generate.protocol import Protocol, TrialPlan
 from teleop.primitives import AMPLITUDE_RANGE, SPEED_RANGE, Primitive, hand_anchors, make_primitive, sample
+from teleop.sim.ground_truth import FrameTruth, HandTruthModel
 from teleop.sim.hand import HAND_LENGTH_RANGE, HandModel
 from teleop.sim.ik import FingertipIK
-from teleop.sim.kinect import KinectCamera
-from teleop.sim.scene import park_objects, place_object
+from teleop.sim.kinect import KinectCamera, KinectCrop
+from teleop.sim.scene import BODY_DISTANCE_RANGE, park_objects, place_object, place_person
 
 __all__ = [
     "SKIN_TONES",
+    "FrameSink",
     "SessionPlan",
     "TrialMotion",
     "perform",
@@ -56,11 +68,17 @@ SKIN_TONES: tuple[tuple[float, float, float], ...] = (
 with a BT.601 Cr (Eq. 16) inside the paper's skin range under the scene's lights."""
 
 
+FrameSink = Callable[[int, int, KinectCrop, FrameTruth], None]
+"""Receives ``(trial index, frame index within the trial, crop, ground truth)`` for every frame."""
+
+
 class SessionPlan(NamedTuple):
     """What one subject brings and does, drawn from the protocol and the seed.
 
     ``trials`` carry each repetition's amplitude, speed and wrist pose (the subject's own way of
     holding the hand plus a small per-trial change; offsets from the scene's hand pose).
+    ``body_distance`` is how far the chest is behind the wrist (m); ``camera_pos`` (3,) m and
+    ``camera_rpy`` (3,) rad offset the Kinect from the scene's pose (rotation about its own axes).
     """
 
     subject_id: int
@@ -69,6 +87,9 @@ class SessionPlan(NamedTuple):
     amplitude_bias: float
     speed_bias: float
     trials: tuple[TrialPlan, ...]
+    body_distance: float = 0.36
+    camera_pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    camera_rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 class TrialMotion(NamedTuple):
@@ -113,7 +134,33 @@ def plan_session(protocol: Protocol, subject_id: int, seed: int) -> SessionPlan:
         trials.append(
             TrialPlan(k, motion, rep, np.nan, amp, speed, tuple(map(float, pos)), tuple(map(float, rpy)))
         )
-    return SessionPlan(subject_id, length, skin, amp_bias, speed_bias, tuple(trials))  # type: ignore[arg-type]
+    # Drawn after everything else, so the draws above do not depend on these.
+    body = float(rng.uniform(*BODY_DISTANCE_RANGE))
+    cam_pos = tuple(map(float, normal(protocol.camera_pos_sd_m, 3)))
+    cam_rpy = tuple(map(float, normal(np.deg2rad(protocol.camera_rot_sd_deg), 3)))
+    return SessionPlan(
+        subject_id,
+        length,
+        skin,
+        amp_bias,
+        speed_bias,
+        tuple(trials),
+        body,
+        cam_pos,
+        cam_rpy,  # type: ignore[arg-type]
+    )
+
+
+def place_camera(hand: HandModel, plan: SessionPlan, camera: str = "kinect") -> None:
+    """Move the scene's Kinect by the subject's ``camera_pos`` and turn it by ``camera_rpy``."""
+    m = hand.model
+    cam = m.camera(camera).id
+    local = np.empty(4)
+    mujoco.mju_euler2Quat(local, np.asarray(plan.camera_rpy, dtype=np.float64), "xyz")
+    quat = np.empty(4)
+    mujoco.mju_mulQuat(quat, m.cam_quat[cam].copy(), local)
+    m.cam_pos[cam] = m.cam_pos[cam] + np.asarray(plan.camera_pos)
+    m.cam_quat[cam] = quat
 
 
 def wrist_pose(hand: HandModel, tp: TrialPlan) -> tuple[np.ndarray, np.ndarray]:
@@ -147,9 +194,29 @@ def perform(
     return TrialMotion(prim, t, q, err, obj)
 
 
-def pose_scene(hand: HandModel, q: np.ndarray, object_name: str, object_pose: np.ndarray | None) -> None:
-    """Set the hand to ``q`` and the trial's object to its palm-frame pose; park the other objects."""
+def pose_scene(
+    hand: HandModel,
+    q: np.ndarray,
+    object_name: str,
+    object_pose: np.ndarray | None,
+    body_distance: float | None = None,
+) -> None:
+    """Set the hand to ``q`` and the trial's object to its palm-frame pose; park the other objects.
+
+    With ``body_distance`` (m), the demonstrator's body follows the wrist (:func:`place_person`).
+    """
     hand.set_q(q, forward=False)
+    if body_distance is not None:
+        mujoco.mj_kinematics(hand.model, hand.data)
+        b = hand.root_body_id
+        place_person(
+            hand.model,
+            hand.data,
+            hand.data.xpos[b],
+            hand.data.xmat[b].reshape(3, 3),
+            body_distance,
+            hand.hand_length,
+        )
     if object_pose is None:
         park_objects(hand.model, hand.data)
     else:
@@ -171,12 +238,21 @@ def _frame_times(protocol: Protocol, duration: float) -> np.ndarray:
     return np.arange(0.0, duration, 1.0 / protocol.fps)
 
 
-def simulate_session(protocol: Protocol, subject_id: int, seed: int) -> Recording:
-    """Simulate one subject's whole session and return it as a validated :class:`Recording`."""
+def simulate_session(
+    protocol: Protocol, subject_id: int, seed: int, frame_sink: FrameSink | None = None
+) -> Recording:
+    """Simulate one subject's whole session and return it as a validated :class:`Recording`.
+
+    Args:
+        frame_sink: called with every frame's crop and ground truth (see :data:`FrameSink`), in
+            order; ``None`` computes no ground truth. The sensor noise and the recording do not depend
+            on it.
+    """
     rngs = _rngs(seed, subject_id)
     plan = plan_session(protocol, subject_id, seed)
     subject = SubjectModel.sample(subject_id, seed, protocol.difficulty)
     hand = HandModel(plan.hand_length, skin_rgb=plan.skin_rgb)
+    place_camera(hand, plan)
     ik = FingertipIK(hand.model, dt=1.0 / protocol.control_hz)
     anchors = hand_anchors(hand)
     rate = protocol.control_hz
@@ -204,19 +280,22 @@ def simulate_session(protocol: Protocol, subject_id: int, seed: int) -> Recordin
         trial_idx[a:b] = k
 
     camera = KinectCamera(hand.model, rng=rngs["kinect"])
+    truth_model = HandTruthModel(hand.model) if frame_sink is not None else None
     depth, rgb, frame_t, frame_trial, origin = [], [], [], [], []
     try:
         for k, (tp, start, motion) in enumerate(performed):
             obj_name = get_motion(tp.motion).object
             hand.set_root_pose(*wrist_pose(hand, tp))
-            for ft in _frame_times(protocol, motion.primitive.duration):
+            for j, ft in enumerate(_frame_times(protocol, motion.primitive.duration)):
                 x = ft * rate
                 i = min(int(x), len(motion.t) - 2)
                 w = x - i
                 q = (1 - w) * motion.q[i] + w * motion.q[i + 1]
                 pose = motion.primitive.object_pose(np.array([ft]))
-                pose_scene(hand, q, obj_name, None if pose is None else pose[0])
+                pose_scene(hand, q, obj_name, None if pose is None else pose[0], plan.body_distance)
                 crop = camera.render_crop(hand.data, size=protocol.crop_size, rgb=protocol.store_rgb)
+                if truth_model is not None and frame_sink is not None:
+                    frame_sink(k, j, crop, truth_model.frame_truth(camera, hand.data, crop))
                 depth.append(crop.depth_mm)
                 if protocol.store_rgb:
                     rgb.append(crop.rgb)
@@ -241,6 +320,9 @@ def simulate_session(protocol: Protocol, subject_id: int, seed: int) -> Recordin
         "style_bias": [plan.amplitude_bias, plan.speed_bias],
         "trial_wrist_pos_m": [list(tp.wrist_pos) for tp, _, _ in performed],
         "trial_wrist_rpy_rad": [list(tp.wrist_rpy) for tp, _, _ in performed],
+        "body_distance_m": plan.body_distance,
+        "camera_offset_m": list(plan.camera_pos),
+        "camera_offset_rpy_rad": list(plan.camera_rpy),
         "ik_tip_error_rms_m": float(np.sqrt(np.mean(err**2))),
         "ik_tip_error_max_m": float(err.max()),
     }

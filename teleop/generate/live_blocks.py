@@ -297,7 +297,7 @@ class BlockGenerator:
             w = x - i
             qi = (1 - w) * q[i] + w * q[i + 1]
             pose = prim.object_pose(np.array([t - trial.start_s]))
-            pose_scene(self.hand, qi, obj_name, None if pose is None else pose[0])
+            pose_scene(self.hand, qi, obj_name, None if pose is None else pose[0], self.plan.body_distance)
             crop = self._camera.render_crop(self.hand.data, size=p.crop_size, rgb=p.store_rgb)
             out.append(Frame(float(t), crop.depth_mm, crop.rgb, int(f)))
         self._frame = max(self._frame, hi)

@@ -60,6 +60,9 @@ class Protocol:
             (offset of the palm frame in the world) and how (rotation about the palm axes:
             pronation–supination, flexion–extension, radial–ulnar deviation), per subject.
         trial_wrist_pos_sd_m, trial_wrist_rot_sd_deg: the same, drawn again for every trial.
+        camera_pos_sd_m, camera_rot_sd_deg: standard deviation of where the subject's Kinect stands
+            (offset of the camera in the world) and how it is aimed (rotation about the camera axes),
+            per subject: people put a Kinect on their desk roughly, not on a mark.
         store_rgb: keep the colour crops beside the depth crops.
         crop_size: side of the square Kinect crop centred on the palm, pixels (the paper: 200).
     """
@@ -83,6 +86,8 @@ class Protocol:
     wrist_rot_sd_deg: float = 8.0
     trial_wrist_pos_sd_m: float = 0.003
     trial_wrist_rot_sd_deg: float = 2.5
+    camera_pos_sd_m: float = 0.02
+    camera_rot_sd_deg: float = 2.0
     store_rgb: bool = True
     crop_size: int = 200
 
@@ -101,6 +106,8 @@ class Protocol:
             ("wrist_rot_sd_deg", 20.0),
             ("trial_wrist_pos_sd_m", 0.05),
             ("trial_wrist_rot_sd_deg", 20.0),
+            ("camera_pos_sd_m", 0.1),
+            ("camera_rot_sd_deg", 10.0),
         ):
             v = getattr(self, name)
             if not 0 <= v <= hi:

@@ -25,12 +25,15 @@ from him.data import atomic_file
 from him.errors import InvalidInputError
 from him.motions import MOTIONS, get_motion
 from him.recognition import check_output_file
-from teleop.generate.demonstrator import perform, pose_scene
+from teleop.generate.demonstrator import SessionPlan, perform, pose_scene
 from teleop.sim.hand import REFERENCE_HAND_LENGTH, HandModel
 from teleop.sim.ik import FingertipIK
 from teleop.sim.kinect import KinectCamera
 
 __all__ = ["check_snapshot_target", "motion_snapshots", "write_snapshot"]
+
+BODY_DISTANCE: float = SessionPlan._field_defaults["body_distance"]
+"""How far the demonstrator's chest is behind the wrist in the pictures, m (the protocols' default)."""
 
 
 def motion_snapshots(
@@ -69,7 +72,7 @@ def motion_snapshots(
             trial = perform(hand, ik, m.id)
             i = min(int(phase * (len(trial.t) - 1)), len(trial.t) - 1)
             pose = trial.primitive.object_pose(trial.t[i : i + 1])
-            pose_scene(hand, trial.q[i], m.object, None if pose is None else pose[0])
+            pose_scene(hand, trial.q[i], m.object, None if pose is None else pose[0], BODY_DISTANCE)
             frame = camera.render(hand.data, rgb=True)
             crop = camera.render_crop(hand.data, rgb=False)
             out.append((m.id, frame.rgb, frame.depth_mm, crop.depth_mm))

@@ -149,6 +149,9 @@ class HandModel:
             if skin is None:
                 raise InvalidInputError(f"skin_rgb was given, but {path} has no material 'skin'")
             skin.rgba = [*rgb, 1.0]
+            person = self.spec.material("person_skin")  # the demonstrator's body in the desk scene
+            if person is not None:
+                person.rgba = [*rgb, 1.0]
         if ts is not None:
             self.spec.option.timestep = ts
         else:

@@ -15,6 +15,15 @@ y down, z along the optical axis); MuJoCo's camera looks along its own −z with
 The renderer turns off everything a Kinect does not see: shadows, reflections, skybox, fog, haze,
 sites (all groups), joints, contacts and other decorations; geom groups 0–2 are drawn (MuJoCo's
 default), 3–5 are not. Rendering needs ``mujoco.mj_forward`` (or a step) on ``data`` first.
+
+Mirror: a Kinect v1 read through OpenNI delivers its frames mirrored left-right by default, and so does
+this camera (``mirror=True``): :meth:`KinectCamera.render` and :meth:`KinectCamera.render_crop` flip
+depth and colour alike, after the sensor model (whose projector shadow is computed in the sensor's own,
+unmirrored geometry, so it falls on the right of objects in the delivered frames). The pixel
+coordinates of the mirrored image are ``(u, v) → (W − 1 − u, v)`` for an image of width ``W``.
+:meth:`~KinectCamera.project` and :meth:`~KinectCamera.render_segmentation` stay in the camera's
+unmirrored image; :func:`mirror_image` and :func:`mirror_uv` bring label images and pixel coordinates
+into the delivered frames (apply them when ``camera.mirror`` is True).
 """
 
 from __future__ import annotations
@@ -33,7 +42,7 @@ from him.depth.noise import KINECT_V1_PARAMS, KinectDepthSimulator, KinectV1Para
 from him.errors import HimError, InvalidInputError
 from teleop.sim.validation import as_float_array, as_mj_data, as_mj_model, check_count
 
-__all__ = ["FOVY_TOLERANCE_DEG", "KinectCamera", "KinectCrop", "KinectFrame"]
+__all__ = ["FOVY_TOLERANCE_DEG", "KinectCamera", "KinectCrop", "KinectFrame", "mirror_image", "mirror_uv"]
 
 FOVY_TOLERANCE_DEG = 0.01
 """Largest difference between the MJCF camera's fovy and the intrinsics' (0.01° ≈ 0.1 px at 640 px)."""
@@ -49,6 +58,34 @@ _SCENE_FLAGS_OFF = (
     mujoco.mjtRndFlag.mjRND_HAZE,
     mujoco.mjtRndFlag.mjRND_WIREFRAME,
 )
+
+
+def mirror_image(img: np.ndarray) -> np.ndarray:
+    """The image mirrored left-right (column ``u`` → ``W − 1 − u``), as a Kinect frame is delivered.
+
+    Args:
+        img: (H, W) or (H, W, C) array (depth, labels, colour).
+
+    Returns:
+        A C-contiguous copy of the same shape and dtype.
+    """
+    a = np.asarray(img)
+    if a.ndim not in (2, 3):
+        raise InvalidInputError(f"img must be an (H, W) or (H, W, C) image, got shape {a.shape}")
+    return np.ascontiguousarray(a[:, ::-1])
+
+
+def mirror_uv(uv: npt.ArrayLike, width: int) -> np.ndarray:
+    """Pixel coordinates ``(..., 2)`` as (u = column, v = row) mirrored like :func:`mirror_image`.
+
+    ``u → width − 1 − u`` (NaN stays NaN); ``width``: of the image the coordinates refer to, pixels.
+    """
+    p = as_float_array(uv, "uv").copy()
+    if p.shape[-1:] != (2,):
+        raise InvalidInputError(f"uv must have shape (..., 2) as (u, v) pixels, got {p.shape}")
+    width = check_count(width, "width")
+    p[..., 0] = width - 1 - p[..., 0]
+    return p
 
 
 class KinectFrame(NamedTuple):
@@ -72,8 +109,9 @@ class KinectCrop(NamedTuple):
         rgb: (size, size, 3) uint8 or ``None``; parts outside the image are 0.
         depth_ideal: (size, size) float32 metres, NaN where no surface or outside the image.
         depth_mm: (size, size) uint16 millimetres after the sensor model, 0 = no reading.
-        origin: ``(row0, col0)`` of the crop's top-left pixel in the full image (may be negative).
-        center_uv: ``(u, v)`` pixel coordinates of the projected centre in the full image.
+        origin: ``(row0, col0)`` of the crop's top-left pixel in the full (delivered, so mirrored when
+            the camera mirrors) image; may be negative.
+        center_uv: ``(u, v)`` pixel coordinates of the projected centre in that image.
         intrinsics: the crop's own intrinsics (:meth:`CameraIntrinsics.cropped`).
     """
 
@@ -144,6 +182,8 @@ class KinectCamera:
         noise: parameters of the Kinect sensor model (:class:`him.depth.noise.KinectV1Params`), or
             ``None`` for an ideal sensor (depth rounded to millimetres, no hit → 0).
         rng: seed or ``numpy.random.Generator``; every random draw of the sensor model comes from it.
+        mirror: deliver depth and colour mirrored left-right, as OpenNI does by default (see the module
+            docstring); the attribute ``mirror`` tells which.
 
     Raises:
         InvalidInputError: for a ``model`` that is not a MuJoCo model, an unknown camera (the message
@@ -165,7 +205,12 @@ class KinectCamera:
         intrinsics: CameraIntrinsics = KINECT_V1,
         noise: KinectV1Params | None = KINECT_V1_PARAMS,
         rng: int | np.random.Generator | None = None,
+        mirror: bool = True,
     ) -> None:
+        if not isinstance(mirror, (bool, np.bool_)):
+            raise InvalidInputError(f"mirror must be True or False, got {mirror!r}")
+        self.mirror = bool(mirror)
+        """Frames are delivered mirrored left-right (u → W − 1 − u)."""
         self.model = model = as_mj_model(model)
         self.camera_id = _camera_id(model, camera)
         if not isinstance(intrinsics, CameraIntrinsics):
@@ -242,6 +287,9 @@ class KinectCamera:
     def project(self, points_world: npt.ArrayLike, data: mujoco.MjData | None = None) -> np.ndarray:
         """World points ``(..., 3)`` m → pixel coordinates ``(..., 2)`` as (u = column, v = row).
 
+        In the camera's unmirrored image; ``mirror_uv(uv, W)`` gives them in delivered frames when
+        :attr:`mirror` is True.
+
         Points behind the camera project to NaN. See :meth:`pose` for ``data``.
         """
         pc = self.to_camera_frame(points_world, data)
@@ -292,7 +340,11 @@ class KinectCamera:
     def render(self, data: mujoco.MjData, rgb: bool = True) -> KinectFrame:
         """Render one full frame of ``data`` (after ``mj_forward``); see :class:`KinectFrame`."""
         colour, depth = self._render_ideal(data, rgb)
-        return KinectFrame(colour, depth, self._sense(depth, self.intrinsics))
+        mm = self._sense(depth, self.intrinsics)
+        if self.mirror:
+            colour = None if colour is None else mirror_image(colour)
+            depth, mm = mirror_image(depth), mirror_image(mm)
+        return KinectFrame(colour, depth, mm)
 
     def render_crop(
         self,
@@ -307,9 +359,11 @@ class KinectCamera:
             center_world: (3,) world point in metres; ``None`` takes the ``palm_center`` site of ``data``.
             size: crop side in pixels (the paper's 200).
 
-        MuJoCo renders the whole frame; the sensor model runs on the crop only, with the crop's
-        intrinsics. Its projector shadows then see only the crop: an occluder outside the crop, on the
-        projector's side, casts no shadow into it (none in the desk scene, where the hand is nearest).
+        MuJoCo renders the whole frame; the sensor model runs on the crop only (with a margin of half
+        its correlation window), with the crop's intrinsics. Its projector shadows then see only the
+        crop: an occluder outside the crop, on the projector's side, casts no shadow into it (none in
+        the desk scene, where the hand is nearest). With ``mirror`` the crop is cut from the mirrored
+        frame around the mirrored centre (``origin`` and ``center_uv`` in that frame).
 
         Raises:
             InvalidInputError: if ``center_world`` is not 3 finite numbers or projects behind the
@@ -335,19 +389,31 @@ class KinectCamera:
         colour, depth = self._render_ideal(data, rgb)
         depth_crop, origin = crop_around(depth, (u, v), size, fill=np.nan)
         rgb_crop = crop_around(colour, (u, v), size)[0] if colour is not None else None
-        # The sensor model sees the part of the crop inside the image; outside it reads nothing.
+        # The sensor model sees the part of the crop inside the image, with a margin for its correlation
+        # window so that the crop's edges read as in the full frame; outside the image it reads nothing.
         r0, c0 = origin
         h, w = self.intrinsics.shape
         rs, re, cs, ce = max(r0, 0), min(r0 + size, h), max(c0, 0), min(c0 + size, w)
         depth_mm = np.zeros((size, size), np.uint16)
         if re - rs >= 2 and ce - cs >= 2:
-            inside = self.intrinsics.cropped((rs, cs), (re - rs, ce - cs))
-            depth_mm[rs - r0 : re - r0, cs - c0 : ce - c0] = self._sense(depth[rs:re, cs:ce], inside)
+            m = self.noise.window_px // 2 if self.noise is not None else 0
+            ms, me, ns, ne = max(rs - m, 0), min(re + m, h), max(cs - m, 0), min(ce + m, w)
+            inside = self.intrinsics.cropped((ms, ns), (me - ms, ne - ns))
+            sensed = self._sense(depth[ms:me, ns:ne], inside)
+            depth_mm[rs - r0 : re - r0, cs - c0 : ce - c0] = sensed[rs - ms : re - ms, cs - ns : ce - ns]
+        if self.mirror:
+            depth_crop, depth_mm = mirror_image(depth_crop), mirror_image(depth_mm)
+            rgb_crop = None if rgb_crop is None else mirror_image(rgb_crop)
+            origin, u = (r0, w - c0 - size), w - 1 - u
         k = self.intrinsics.cropped(origin, (size, size))
         return KinectCrop(rgb_crop, depth_crop, depth_mm, origin, (float(u), float(v)), k)
 
     def render_segmentation(self, data: mujoco.MjData) -> np.ndarray:
-        """(H, W) int32 id of the geom seen at each pixel, −1 where no geom is hit (ground-truth masks)."""
+        """(H, W) int32 id of the geom seen at each pixel, −1 where no geom is hit (ground-truth masks).
+
+        In the camera's unmirrored image, like :meth:`project`; ``mirror_image`` flips it like the
+        delivered frames when :attr:`mirror` is True.
+        """
         r = self.renderer
         data = as_mj_data(data, self.model)
         r.update_scene(data, self.camera_id, self.scene_option)

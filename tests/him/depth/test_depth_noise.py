@@ -161,7 +161,8 @@ def test_lateral_jitter_frays_edges_with_the_expected_probability():
     z = np.ones(cam.shape, np.float32)
     z[:, 20:] = np.inf  # nothing to the right of column 19
     rng = np.random.default_rng(6)
-    frames = np.stack([simulate_kinect_depth(z, cam, rng) for _ in range(4)])
+    jitter = KinectV1Params(lateral_sigma_px=0.8)  # off by default: the correlation window models edges
+    frames = np.stack([simulate_kinect_depth(z, cam, rng, params=jitter) for _ in range(4)])
     # Column 19 reads the no-hit side when the rounded offset is ≥ 1: P(N(0, 0.8) > 0.5) = 0.266.
     assert np.mean(frames[:, 10:-10, 19] == 0) == pytest.approx(0.266, abs=0.03)
     assert np.mean(frames[:, 10:-10, 18] == 0) == pytest.approx(0.030, abs=0.012)
@@ -191,7 +192,8 @@ def test_crop_matches_full_frame_statistics():
 
 def test_default_params_are_the_kinect_v1():
     p = KINECT_V1_PARAMS
-    assert (p.baseline_m, p.disparity_step_px, p.lateral_sigma_px) == (0.075, 0.125, 0.8)
+    assert (p.baseline_m, p.disparity_step_px, p.lateral_sigma_px) == (0.075, 0.125, 0.0)
+    assert (p.window_px, p.min_dot_fraction, p.mixed_depth_ratio) == (9, 0.5, 0.02)
     assert (p.z_min_m, p.z_max_m, p.max_incidence_deg, p.projector_side) == (0.4, 4.0, 80.0, "right")
 
 
@@ -322,7 +324,15 @@ def test_fast_path_shadow_band_width(side, expected):
     out = simulate_kinect_depth(z, KINECT_V1, np.random.default_rng(3), params=params, backend="numba")
     zero = np.flatnonzero(out[250] == 0)
     assert np.array_equal(zero, expected)
-    assert np.array_equal(out == 0, projector_shadow_mask(z, KINECT_V1, projector_side=side))
+    # Exactly the shadow, but for the square's corners, which the correlation window cuts (the pixel's
+    # surface is the minority of its window there).
+    diff = (out == 0) != projector_shadow_mask(z, KINECT_V1, projector_side=side)
+    corners = np.zeros_like(diff)
+    for r in (200, 299):
+        for c in (300, 399):
+            corners[r - 4 : r + 5, c - 4 : c + 5] = True
+    assert diff.any() and not (diff & ~corners).any()
+    assert np.all(out[diff] == 0)
 
 
 @needs_numba

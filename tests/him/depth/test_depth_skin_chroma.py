@@ -91,7 +91,7 @@ def test_simulated_hand_skin_passes_the_stricter_test() -> None:
     mujoco.mj_resetDataKeyframe(model, data, model.key("rest").id)
     park_objects(model, data)
     mujoco.mj_forward(model, data)
-    with KinectCamera(model, rng=0) as cam:
+    with KinectCamera(model, rng=0, mirror=False) as cam:  # the segmentation is unmirrored
         rgb = cam.render(data).rgb
         seg = cam.render_segmentation(data)
     root = model.body("hand_root").id

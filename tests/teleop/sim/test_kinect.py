@@ -35,7 +35,7 @@ def _scene(keyframe: bool = True) -> tuple[mujoco.MjModel, mujoco.MjData]:
 @pytest.fixture(scope="module")
 def rig():
     model, data = _scene()
-    with KinectCamera(model, rng=0) as cam:
+    with KinectCamera(model, rng=0, mirror=False) as cam:  # the frames in project()'s image coordinates
         yield model, data, cam
 
 
@@ -112,13 +112,17 @@ def test_points_behind_the_camera_project_to_nan(fresh) -> None:
 def test_pixels_without_a_surface_read_no_depth(fresh) -> None:
     model, data, cam = fresh
     wall = model.geom("wall").id
-    saved = model.geom_pos[wall].copy()
+    # The demonstrator's body behind the hand (mocap bodies "person*"), when the scene has one, goes too.
+    person = [model.body_mocapid[b] for b in range(model.nbody) if model.body(b).name.startswith("person")]
+    person = [i for i in person if i >= 0]
+    saved = model.geom_pos[wall].copy(), data.mocap_pos.copy()
     model.geom_pos[wall] = [0.0, 50.0, 0.0]  # beyond the far plane: the upper image sees nothing
+    data.mocap_pos[person] += [0.0, 50.0, 0.0]
     try:
         mujoco.mj_forward(model, data)
         frame = cam.render(data, rgb=False)
     finally:
-        model.geom_pos[wall] = saved
+        model.geom_pos[wall], data.mocap_pos[:] = saved
         mujoco.mj_forward(model, data)
     empty = np.isnan(frame.depth_ideal)
     assert empty[:100].all()  # above the hand, up to the top edge

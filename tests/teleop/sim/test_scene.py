@@ -14,7 +14,7 @@ import sim_assets
 from him.depth.camera import KINECT_V1
 from him.errors import InvalidInputError
 from him.motions import MOTIONS
-from teleop.sim.scene import OBJECT_NAMES, object_names, park_objects, place_object
+from teleop.sim.scene import OBJECT_NAMES, PERSON_BODIES, object_names, park_objects, place_object
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +42,7 @@ def test_scene_merges_hand_and_objects_and_keeps_the_hand_settings(scene) -> Non
     assert model.njnt == hand.njnt == 20
     assert model.nu == hand.nu
     assert model.opt.timestep == pytest.approx(0.002)
-    assert model.nmocap == len(OBJECT_NAMES)
+    assert model.nmocap == len(OBJECT_NAMES) + len(PERSON_BODIES)
     assert object_names(model) == OBJECT_NAMES
     assert set(OBJECT_NAMES) == {m.object for m in MOTIONS}
 
@@ -153,7 +153,8 @@ def test_place_and_park_objects_by_name() -> None:
     model = mujoco.MjModel.from_xml_path(str(sim_assets.SCENE_XML))
     data = mujoco.MjData(model)
     parked = data.mocap_pos.copy()
-    assert np.all(parked[:, 2] < -0.1)  # under the desk top
+    objects = [model.body(n).mocapid[0] for n in OBJECT_NAMES]
+    assert np.all(parked[objects, 2] < -0.1)  # under the desk top
     place_object(model, data, "pen", [0.01, -0.05, 0.2], [2.0, 0.0, 0.0, 0.0])
     place_object(model, data, "ball", [0.0, -0.1, 0.25])
     pen = model.body("pen").mocapid[0]
@@ -190,3 +191,14 @@ def test_bad_poses_are_refused() -> None:
         place_object(model, data, "pen", [0, np.nan, 0])
     with pytest.raises(InvalidInputError, match=r"quat must be 4 finite numbers"):
         place_object(model, data, "pen", [0, 0, 0], [0, 0, 0, 0])
+
+
+def test_the_demonstrators_skin_takes_the_subjects_colour() -> None:
+    from teleop.sim.hand import HandModel
+
+    rgb = (0.55, 0.38, 0.27)
+    m = HandModel(skin_rgb=rgb).model
+    for name in ("skin", "person_skin"):
+        np.testing.assert_allclose(m.mat_rgba[m.material(name).id][:3], rgb, atol=1e-6)
+    face = m.geom("person_head")
+    assert m.geom_matid[face.id] == m.material("person_skin").id

@@ -19,6 +19,7 @@ import numpy as np
 from him.motions import MOTIONS
 from teleop.manip import GripExpert, ManipulationTask
 from teleop.manip import contact as C
+from teleop.manip.objects import LOCKED_OBJECTS
 
 
 def run(
@@ -60,6 +61,8 @@ def main() -> None:
     print(f"physics {C.PHYSICS_HZ:g} Hz, control 100 Hz; cone elliptic, impratio {C.IMPRATIO:g}, friction "
           f"{C.FRICTION}, solref {C.SOLREF}, solimp {C.SOLIMP}, condim {C.CONDIM_ROLLING} for "
           f"{', '.join(C.ROLLING_OBJECTS)} else {C.CONDIM_HELD}")  # fmt: skip
+    print(f"start holds: weld (free objects), fixture lock ({', '.join(LOCKED_OBJECTS)}); released from "
+          f"the grasp once the grip is established, at the latest {C.GRIP_DEADLINE:g} s later")  # fmt: skip
     print(f"{'hand':6s} {'motion':15s} {'ok':5s} {'progress':>8s} {'failure':11s} {'tick ms':>7s} "
           f"{'expert ms':>9s} {'mj_step ms':>10s}  metrics")  # fmt: skip
     wins: dict[str, int] = {}

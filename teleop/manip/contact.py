@@ -49,6 +49,7 @@ __all__ = [
     "apply_options",
     "contact_settings",
     "grip_established",
+    "release_due",
 ]
 
 PHYSICS_HZ = 500.0
@@ -117,3 +118,13 @@ def grip_established(model: mujoco.MjModel, data: mujoco.MjData, body: int) -> b
         total += f[0]
         touching.add(other)
     return len(touching) >= 2 and total >= GRIP_MIN_FORCE and np.linalg.norm(net) <= GRIP_BALANCE * total
+
+
+def release_due(model: mujoco.MjModel, data: mujoco.MjData, body: int, t_grip: float) -> bool:
+    """Whether the start holds of ``body`` (a free object's weld, a locked object's fixture lock,
+    :mod:`teleop.manip.objects`) are to be released now: from the grasp time ``t_grip`` (s) once the
+    grip is established (:func:`grip_established`), and :data:`GRIP_DEADLINE` later regardless."""
+    t = float(data.time)
+    if t < t_grip - 1e-9:
+        return False
+    return t >= t_grip + GRIP_DEADLINE - 1e-9 or grip_established(model, data, body)

@@ -25,7 +25,11 @@ control tick and per fingertip that performs the motion, a target *relative to t
    :data:`GRIP_FORCE`; a jointed object's fixture takes any net push. A free object's pads that touch
    it at the grasp keep touching and pressing until the release (``hold``): the demonstrated human
    pads part from the bead by a few millimetres while it rolls, and a pad that stopped pressing there
-   let the bead fall (index roll: 1 success of 2 hands' free motions more).
+   let the bead fall (index roll: 1 success of 2 hands' free motions more). On the dial, a pad that
+   presses alone (the other lifted to re-grip) only keeps its place (``lone_press=False``): with no
+   opposing pad, the tangential part of its push turned the dial (robot hand: the index took it from
+   20° to 64° while the thumb re-gripped, the returning thumb pushed it back; shape 0.36 against
+   0.51 without the lone press). The pencil's slide needs that press (its pad pushes it along).
 4. **Blend.** Far from the object (``g`` ≥ 25 mm; blended from 10 mm) the plain retargeted target is
    used (``near`` weight 0).
 
@@ -206,6 +210,7 @@ def grip_plan(
     lift_off: bool = False,
     opposition: float = 1.0,
     hold: bool = False,
+    lone_press: bool = True,
 ) -> GripPlan:
     """The grip at times ``t`` (n,) s (module docstring).
 
@@ -221,6 +226,8 @@ def grip_plan(
             opposition axis (:func:`oppose`): 1 fully, 0 the demonstrated directions.
         hold: keep the pads that touch the object at the grasp (``demo.t_grip``) on its surface and
             pressing until ``demo.t_release`` (module docstring, step 3; used for free objects).
+        lone_press: ``False``: a pad that is the only one of the motion's pads pressing (the others
+            lifted or away) keeps its place on the surface without pressing (module docstring, step 3).
     """
     x = demo.tips(t)
     human, hobj, obj = demo.human_tips(t), demo.human_object(t), demo.object(t)
@@ -265,6 +272,8 @@ def grip_plan(
         lift = _lift(human[:, active], hobj, t)
         rho[:, active] += LIFT * lift
         f_out[:, active] *= 1.0 - lift
+    if not lone_press:
+        f_out[(f_out[:, active] > 0).sum(axis=1) == 1] = 0.0
     near = np.zeros((n, nt))
     near[:, active] = np.clip(w_n, 0.0, 1.0)
     return GripPlan(dirs, rho, near, f_out)

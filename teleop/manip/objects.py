@@ -26,6 +26,16 @@ linear_step pencil   capsule (r 3.5 mm, 163 mm + caps) on a damped slide with fr
                      it lies along its travel, its palm-side end 10 mm past the grip
 ========== ======== =====================================================================================
 
+The lid and the dial (:data:`LOCKED_OBJECTS`) are held until the grasp too, by a fixture lock: a joint
+equality (:data:`FIXTURE_LOCK`) keeps the hinge at its start angle, released as the weld below. The
+fingers reach these objects along the retargeted path, which for the robot hand sweeps across them:
+unlocked, its index pushed the lid 55° and its thumb turned the dial −45° before the grip closed (robot
+hand: rock failed with shape 0.17, rotary_step with the dial at −7°; locked, rock succeeds with shape
+0.54 and the dial ends at 34°, shape 0.36, the rest being the lone press of :mod:`teleop.manip.grip`;
+the human-like hand keeps its rotary_step). The thread and the nut are not locked: the thread rolls from
+the first touch (locked, its shape fell from 0.94 to 0.61 on the robot hand) and a locked nut gained no
+success.
+
 Free objects need the weld because nothing holds them before the fingers close; it is switched off
 from the grasp time (:data:`teleop.manip.demo.GRIP_TAU`) once the hand's grip is established
 (:func:`teleop.manip.contact.grip_established`: two hand bodies pressing with balanced forces) or at
@@ -58,8 +68,10 @@ from teleop.manip.scene import palm_to_world
 
 __all__ = [
     "BOX_TOP_Z",
+    "FIXTURE_LOCK",
     "FLOOR_Z",
     "FREE_OBJECTS",
+    "LOCKED_OBJECTS",
     "OBJECT_BODY",
     "OBJECT_HOLDER",
     "ObjectPlan",
@@ -73,6 +85,10 @@ OBJECT_BODY = "manip_object"
 OBJECT_HOLDER = "manip_holder"
 """Name of the mocap body the start weld ties a free object to."""
 WELD = "manip_start_weld"
+FIXTURE_LOCK = "manip_fixture_lock"
+"""Name of the joint equality that holds a locked object's hinge at its start angle until the grasp."""
+LOCKED_OBJECTS = ("lid", "dial")
+"""Jointed objects held by :data:`FIXTURE_LOCK` until the grip (module docstring)."""
 FLOOR_Z = 0.1
 """World height of the tray's floor, metres (the palm is at :data:`teleop.manip.scene.PALM_POS`)."""
 TRAY_CENTRE_X, TRAY_HALF = 0.10, 0.17
@@ -276,7 +292,8 @@ def _add_box(spec: mujoco.MjSpec) -> None:
 
 
 def add_object(spec: mujoco.MjSpec, plan: ObjectPlan) -> None:
-    """Add ``plan``'s body, joints, geoms (and, for a free object, the holder and its weld) to ``spec``."""
+    """Add ``plan``'s body, joints, geoms (and, for a free object, the holder and its weld; for a locked
+    one, its fixture lock) to ``spec``."""
     pos, quat = palm_to_world(plan.pos, plan.quat)
     body = spec.worldbody.add_body(name=OBJECT_BODY, pos=pos, quat=quat)
     if plan.kind == "free":
@@ -300,6 +317,11 @@ def add_object(spec: mujoco.MjSpec, plan: ObjectPlan) -> None:
                 name2=OBJECT_BODY + "_hinge",
                 data=data,
             )
+        if plan.name in LOCKED_OBJECTS:  # q_hinge = data[0], set to the start angle at reset
+            spec.add_equality(
+                name=FIXTURE_LOCK, type=mujoco.mjtEq.mjEQ_JOINT, name1=OBJECT_BODY + "_hinge",
+                data=np.zeros(_NEQDATA), solref=[0.004, 1.0],
+            )  # fmt: skip
     if plan.name == "nut":
         spec.add_mesh(name="manip_hex_nut", uservert=np.array(_HEX).ravel())
     for k, g in enumerate(plan.geoms):

@@ -111,7 +111,7 @@ class GripSetup:
             free = self.object_plan.kind == "free"
             self.grip: GripPlan = grip_plan(
                 demo, self.object_plan, radii, t, load=weight, lift_off=lift, opposition=opposition,
-                hold=free,
+                hold=free, lone_press=not (lift and self.object_plan.kind == "hinge"),
             )  # fmt: skip
             ik.reset(h.rest_q)
             for _ in range(300):

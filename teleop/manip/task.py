@@ -15,7 +15,7 @@ Randomisation in :meth:`ManipulationTask.reset` (``rng`` given; none without it)
 - free object: start position + U(±:data:`POS_NOISE`) m per axis, orientation turned by
   U(±:data:`ANGLE_NOISE`) rad about a random axis;
 - jointed object: its joint + U(±:data:`ANGLE_NOISE`) rad (hinge, screw) or U(±:data:`POS_NOISE`) m
-  (slide).
+  (slide); a locked object's fixture lock (:mod:`teleop.manip.objects`) holds that start angle.
 """
 
 from __future__ import annotations
@@ -32,9 +32,11 @@ from him.motions import Motion, get_motion
 from teleop.hands.description import HandDescription, resolve_hand
 from teleop.hands.sim_hand import VIEW_CAMERA
 from teleop.manip.actuation import tune_servos
-from teleop.manip.contact import GRIP_DEADLINE, apply_options, grip_established
+from teleop.manip.contact import apply_options, release_due
 from teleop.manip.demo import Demonstration
 from teleop.manip.objects import (
+    FIXTURE_LOCK,
+    LOCKED_OBJECTS,
     OBJECT_BODY,
     OBJECT_HOLDER,
     WELD,
@@ -43,17 +45,10 @@ from teleop.manip.objects import (
     joint_values,
     plan_object,
 )
+from teleop.manip.outcome import Outcome
 from teleop.manip.pads import Pad, add_pad_sites, find_pads
 from teleop.manip.reach import REACH_TOL, GripSetup
-from teleop.manip.scene import PALM_POS, SceneHand, check_scale
-from teleop.manip.success import (
-    DROP_DIST,
-    EJECT_DIST,
-    EJECT_SPEED,
-    PENETRATION_MAX,
-    SuccessReport,
-    evaluate,
-)
+from teleop.manip.scene import SceneHand, check_scale
 from teleop.sim.physics import check_timestep, limited_joints, step_checked
 from teleop.sim.validation import as_float_array
 
@@ -72,7 +67,7 @@ def _check_motion(motion: object) -> Motion:
     return get_motion(int(motion) if isinstance(motion, np.integer) else motion)
 
 
-class ManipulationTask(GripSetup):
+class ManipulationTask(GripSetup, Outcome):
     """One motion performed on its physical object by one hand, at a fixed physics and control rate.
 
     Args:
@@ -180,6 +175,8 @@ class ManipulationTask(GripSetup):
         self._pad_centres = np.array([p.centre for p in self.pads])
         self._obj_geoms = np.flatnonzero(m.geom_bodyid == self._body)
         self._weld = m.equality(WELD).id if self.object_plan.kind == "free" else -1
+        self._lock = m.equality(FIXTURE_LOCK).id if self.object_plan.name in LOCKED_OBJECTS else -1
+        self._holds = np.array([e for e in (self._weld, self._lock) if e >= 0], dtype=int)
         self._mocap = int(m.body_mocapid[m.body(OBJECT_HOLDER).id]) if self._weld >= 0 else -1
         j = int(m.body_jntadr[self._body])
         self._obj_qadr = int(m.jnt_qposadr[j])
@@ -230,6 +227,8 @@ class ManipulationTask(GripSetup):
             d.qpos[self._obj_qadr] = rng.uniform(-noise, noise)
             if plan.kind == "screw":
                 d.qpos[self._obj_qadr + 1] = d.qpos[self._obj_qadr] * m.eq_data[0, 1]
+        if self._lock >= 0:
+            m.eq_data[self._lock, 0] = d.qpos[self._obj_qadr]
         mujoco.mj_forward(m, d)
         self._hist_t: list[float] = []
         self._hist_pos: list[np.ndarray] = []
@@ -246,8 +245,8 @@ class ManipulationTask(GripSetup):
     def step(self, ctrl: npt.ArrayLike) -> None:
         """Advance one control tick with actuator targets ``ctrl`` (n_act,) rad, clipped to the ranges.
 
-        A free object's start weld is let go from the grasp time once the grip is established
-        (:mod:`teleop.manip.objects`).
+        A free object's start weld and a locked object's fixture lock are let go from the grasp time
+        once the grip is established (:mod:`teleop.manip.objects`, :func:`~teleop.manip.contact.release_due`).
 
         Raises:
             InvalidInputError: ``ctrl`` of the wrong shape or not finite (the message names the actuator).
@@ -264,10 +263,9 @@ class ManipulationTask(GripSetup):
                 f"ctrl has {a[bad[0]]} for actuator {self.hand.actuators[bad[0]]!r}; must be finite"
             )
         self.data.ctrl[self._act] = np.clip(a, self.ctrl_low, self.ctrl_high)
-        if self._weld >= 0 and self.data.eq_active[self._weld] and self.t >= self.demo.t_grip - 1e-9:
-            late = self.t >= self.demo.t_grip + GRIP_DEADLINE - 1e-9
-            if late or grip_established(self.model, self.data, self._body):
-                self.data.eq_active[self._weld] = 0
+        held = self._holds.size and self.data.eq_active[self._holds].any()
+        if held and release_due(self.model, self.data, self._body, self.demo.t_grip):
+            self.data.eq_active[self._holds] = 0
         step_checked(self.model, self.data, self.substeps, joints=self._limited)
         self._record()
 
@@ -281,14 +279,6 @@ class ManipulationTask(GripSetup):
             self._max_pen = max(self._max_pen, self._penetration())
         if self._failure is None:
             self._failure = self.failed()
-
-    def _penetration(self) -> float:
-        d = self.data
-        if d.ncon == 0:
-            return 0.0
-        geom = d.contact.geom
-        mine = np.isin(geom, self._obj_geoms).any(axis=1)
-        return float(max(0.0, -d.contact.dist[mine].min(initial=0.0)))
 
     # -- observations ------------------------------------------------------------------------------
     def joint_pos(self) -> np.ndarray:
@@ -348,36 +338,6 @@ class ManipulationTask(GripSetup):
     def phase(self) -> float:
         """``t / duration`` clipped to [0, 1]."""
         return float(np.clip(self.t / self.duration, 0.0, 1.0))
-
-    # -- outcome -----------------------------------------------------------------------------------
-    def failed(self) -> str | None:
-        """``"dropped"``, ``"ejected"`` or ``"penetration"`` now (:mod:`teleop.manip.success`), else None."""
-        pose = self.object_pose()
-        speed = float(np.linalg.norm(self.object_velocity()[:3]))
-        if speed > EJECT_SPEED or np.linalg.norm(pose[:3]) > EJECT_DIST * self.ik_hand.length_m:
-            return "ejected"
-        if self.object_plan.kind == "free":
-            below = self.data.xpos[self._body][2] < PALM_POS[2] - DROP_DIST
-            t, demo = self.t, self.demo
-            k = min(round(t / self.control_dt), len(self._demo_t) - 1)
-            lost = np.linalg.norm(pose[:3] - self._demo_pose[k, :3]) > DROP_DIST * demo.scale
-            if demo.t_grip <= t <= demo.t_release and (below or lost):
-                return "dropped"
-        if self.demo.t_grip <= self.t <= self.demo.t_release and self._penetration() > PENETRATION_MAX:
-            return "penetration"
-        return None
-
-    def success(self) -> SuccessReport:
-        """The object-centred criterion on the history since the last reset (:mod:`teleop.manip.success`)."""
-        t = np.array(self._hist_t)
-        k = np.minimum(np.round(t / self.control_dt).astype(int), len(self._demo_t) - 1)
-        value = np.array(self._hist_val) if self._hist_val else None
-        demo_value = None if self._demo_value is None else self._demo_value[k]
-        return evaluate(
-            self.motion.name, t, np.array(self._hist_pos), value, self._demo_pose[k, :3], demo_value,
-            (self.demo.t_grip, self.demo.t_release), scale=self.demo.scale, failure=self._failure,
-            max_penetration=self._max_pen,
-        )  # fmt: skip
 
     # -- hand state --------------------------------------------------------------------------------
     def hand_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ from teleop.manip import GripExpert, ManipulationTask
 HUMAN_SOLVED = (
     "pinch", "dynamic_tripod", "twiddle", "radial_roll", "index_roll", "rotary_step", "linear_step"
 )  # fmt: skip
-ROBOT_SOLVED = ("pinch", "dynamic_tripod", "radial_roll", "linear_step")
+ROBOT_SOLVED = ("pinch", "dynamic_tripod", "rock", "radial_roll", "rotary_step", "linear_step")
 SOLVED = [("human", m) for m in HUMAN_SOLVED] + [("robot", m) for m in ROBOT_SOLVED]
 
 

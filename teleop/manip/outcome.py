@@ -36,6 +36,9 @@ class Outcome:
 
     def failed(self) -> str | None:
         """``"dropped"``, ``"ejected"`` or ``"penetration"`` now (:mod:`teleop.manip.success`), else None."""
+        return self._cached("failed", self._failed)  # type: ignore[attr-defined]
+
+    def _failed(self) -> str | None:
         pose = self.object_pose()
         speed = float(np.linalg.norm(self.object_velocity()[:3]))
         if speed > EJECT_SPEED or np.linalg.norm(pose[:3]) > EJECT_DIST * self.ik_hand.length_m:

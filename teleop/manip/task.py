@@ -20,7 +20,9 @@ Randomisation in :meth:`ManipulationTask.reset` (``rng`` given; none without it)
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -159,6 +161,7 @@ class ManipulationTask(GripSetup, Outcome):
     # -- construction ------------------------------------------------------------------------------
     def _layout(self) -> None:
         m, h = self.model, self.hand
+        self._version, self._cache_version, self._cache = 0, -1, {}
         self.n_joints = len(self.ik_hand.joint_names)
         self._nq, self._nv = self.ik_hand.model.nq, self.ik_hand.model.nv
         self._qadr = h.qpos_adr[: self.n_joints]
@@ -230,6 +233,7 @@ class ManipulationTask(GripSetup, Outcome):
         if self._lock >= 0:
             m.eq_data[self._lock, 0] = d.qpos[self._obj_qadr]
         mujoco.mj_forward(m, d)
+        self._version += 1
         self._hist_t: list[float] = []
         self._hist_pos: list[np.ndarray] = []
         self._hist_val: list[float] = []
@@ -267,6 +271,7 @@ class ManipulationTask(GripSetup, Outcome):
         if held and release_due(self.model, self.data, self._body, self.demo.t_grip):
             self.data.eq_active[self._holds] = 0
         step_checked(self.model, self.data, self.substeps, joints=self._limited)
+        self._version += 1
         self._record()
 
     def _record(self) -> None:
@@ -305,8 +310,20 @@ class ManipulationTask(GripSetup, Outcome):
         d = self.data
         return d.xpos[self._palm], d.xmat[self._palm].reshape(3, 3)
 
+    def _cached(self, name: str, compute: Callable[[], Any]) -> Any:
+        """``compute()`` once per state: the cache is cleared by every reset, step and hand-state change."""
+        if self._cache_version != self._version:
+            self._cache.clear()
+            self._cache_version = self._version
+        if name not in self._cache:
+            self._cache[name] = compute()
+        return self._cache[name]
+
     def object_pose(self) -> np.ndarray:
         """The object's body pose, (7,) palm frame: position m + quaternion (w, x, y, z)."""
+        return self._cached("pose", self._object_pose).copy()
+
+    def _object_pose(self) -> np.ndarray:
         d = self.data
         p, r = self._palm_frame()
         out = np.empty(7)
@@ -318,6 +335,9 @@ class ManipulationTask(GripSetup, Outcome):
 
     def object_velocity(self) -> np.ndarray:
         """The object's velocity at its body origin, (6,) palm frame: linear m/s, angular rad/s."""
+        return self._cached("velocity", self._object_velocity).copy()
+
+    def _object_velocity(self) -> np.ndarray:
         v = np.empty(6)
         mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._body, v, 0)
         _, r = self._palm_frame()
@@ -363,3 +383,4 @@ class ManipulationTask(GripSetup, Outcome):
         d.qpos[: self._nq], d.qvel[: self._nv] = parts[0], parts[1]
         d.ctrl[self._act] = np.clip(parts[2], self.ctrl_low, self.ctrl_high)
         mujoco.mj_forward(self.model, d)
+        self._version += 1

@@ -5,13 +5,10 @@ from __future__ import annotations
 
 import argparse
 import math
-import signal
 import sys
-import threading
-from collections.abc import Callable, Iterator
-from contextlib import contextmanager
 from pathlib import Path
 
+from teleop.cli_signals import exit_code, how_stopped, sigterm_as_interrupt
 from teleop.generate.protocol import FRAME_MODES, PRESETS, get_preset
 
 __all__ = ["register_generate", "register_snapshot"]
@@ -72,30 +69,10 @@ def _export_format(text: str) -> str:
 
 
 # -- interruptions -----------------------------------------------------------------------------------
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, turned into an exception so that clean-up code runs."""
-
-
-@contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: object) -> None:
-        raise _Terminated
-
-    previous: Callable[..., object] | int | None = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _interrupted(args: argparse.Namespace, exc: KeyboardInterrupt, what: str) -> int:
-    how = "terminated (SIGTERM)" if isinstance(exc, _Terminated) else "interrupted"
+    how = how_stopped(exc)
     print(f"him {args.command}: {how}; {what}", file=sys.stderr)
-    return 143 if isinstance(exc, _Terminated) else 130
+    return exit_code(exc)
 
 
 def _cmd_generate(args: argparse.Namespace) -> int:
@@ -123,7 +100,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
     if changes:
         protocol = protocol.replace(**changes)
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             result = generate_dataset(
                 protocol,
                 args.out,
@@ -146,7 +123,7 @@ def _cmd_generate(args: argparse.Namespace) -> int:
         from teleop.generate.snapshot import write_snapshot
 
         try:
-            with _sigterm_as_interrupt():
+            with sigterm_as_interrupt():
                 png = write_snapshot(picture, seed=args.seed, overwrite=args.overwrite)
         except KeyboardInterrupt as exc:
             return _interrupted(args, exc, "the data set was written, the picture was not")
@@ -199,7 +176,7 @@ def _cmd_snapshot(args: argparse.Namespace) -> int:
 
     check_snapshot_target(args.out, overwrite=args.overwrite)
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             png = write_snapshot(
                 args.out, hand_length=args.hand_length, seed=args.seed, overwrite=args.overwrite
             )

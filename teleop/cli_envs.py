@@ -17,12 +17,9 @@ Everything is checked before any episode runs (the model file, the output path, 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import signal
 import sys
-import threading
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -31,6 +28,7 @@ import numpy as np
 from him.errors import InvalidInputError
 from him.motions import get_motion
 from him.recognition.recognizer import Recognizer
+from teleop.cli_signals import exit_code, how_stopped, sigterm_as_interrupt
 
 __all__ = [
     "ENV_CHOICES",
@@ -236,31 +234,11 @@ def check_arguments(args: argparse.Namespace) -> tuple[list[str], Recognizer | N
     return env_ids, model, out
 
 
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, raised as an interrupt so that the clean-up of Ctrl-C runs."""
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: object) -> None:
-        raise _Terminated
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _cmd_evaluate_env(args: argparse.Namespace) -> int:
     env_ids, model, out = check_arguments(args)
     log = (lambda s: None) if args.quiet else (lambda s: print(s, file=sys.stderr))
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             rows = run_evaluation(
                 env_ids,
                 episodes=args.episodes,
@@ -271,7 +249,7 @@ def _cmd_evaluate_env(args: argparse.Namespace) -> int:
                 log=log,
             )
     except KeyboardInterrupt as exc:
-        how, code = ("terminated (SIGTERM)", 143) if isinstance(exc, _Terminated) else ("interrupted", 130)
+        how, code = how_stopped(exc), exit_code(exc)
         print(f"him evaluate-env: {how}; nothing was written", file=sys.stderr)
         return code
     table = format_table(

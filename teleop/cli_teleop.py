@@ -20,45 +20,19 @@ import argparse
 import contextlib
 import math
 import os
-import signal
 import sys
-import threading
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from him.errors import InvalidInputError
 from him.recognition.recognizer import Recognizer
 from him.stream.source import Source
+from teleop.cli_signals import exit_code, how_stopped, sigterm_as_interrupt
 from teleop.session_decisions import SWITCH_MODES
 
 __all__ = ["open_source", "parse_source", "register_demo", "register_teleop"]
 
 SOURCE_KINDS = ("file", "lsl", "synthetic")
-
-
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, raised as an interrupt so that the clean-up of Ctrl-C runs."""
-
-
-@contextlib.contextmanager
-def _sigterm_as_interrupt() -> Iterator[None]:
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: object) -> None:
-        raise _Terminated
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
-def _exit_code(exc: BaseException | None) -> int:
-    return 143 if isinstance(exc, _Terminated) else 130
 
 
 def _seconds(text: str) -> float:
@@ -241,7 +215,7 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
     summary = None
     exc_seen: BaseException | None = None
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             with contextlib.ExitStack() as stack:
                 source = stack.enter_context(open_source(args.source, realtime=args.realtime))
                 video = None
@@ -272,8 +246,11 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
                 summary.write(summary_path)
     except KeyboardInterrupt as exc:
         if summary is None:
-            print(f"him teleop: {_how(exc)} before the loop started; nothing was written", file=sys.stderr)
-            return _exit_code(exc)
+            print(
+                f"him teleop: {how_stopped(exc)} before the loop started; nothing was written",
+                file=sys.stderr,
+            )
+            return exit_code(exc)
         exc_seen = exc
         if summary_path is not None and not summary_path.exists():
             summary.write(summary_path)
@@ -285,13 +262,12 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
         print(f"him teleop: error: {summary.error}", file=sys.stderr)
         return 2
     if exc_seen is not None:
-        print(f"him teleop: {_how(exc_seen)}; the video so far and the summary were written", file=sys.stderr)
-        return _exit_code(exc_seen)
+        print(
+            f"him teleop: {how_stopped(exc_seen)}; the video so far and the summary were written",
+            file=sys.stderr,
+        )
+        return exit_code(exc_seen)
     return 0
-
-
-def _how(exc: BaseException) -> str:
-    return "terminated (SIGTERM)" if isinstance(exc, _Terminated) else "interrupted"
 
 
 def register_teleop(sub: argparse._SubParsersAction) -> None:
@@ -339,7 +315,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     check_demo_target(Path(args.out), overwrite=args.overwrite)
     try:
-        with _sigterm_as_interrupt():
+        with sigterm_as_interrupt():
             result = run_demo(
                 args.out,
                 overwrite=args.overwrite,
@@ -349,8 +325,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
                 log=print,
             )
     except KeyboardInterrupt as exc:
-        print(f"him demo: {_how(exc)}; {args.out} was left as it was", file=sys.stderr)
-        return _exit_code(exc)
+        print(f"him demo: {how_stopped(exc)}; {args.out} was left as it was", file=sys.stderr)
+        return exit_code(exc)
     print(result.describe())
     return 0
 

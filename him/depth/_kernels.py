@@ -161,6 +161,9 @@ def quantise_frame(
             t = d - g * uc[u] - gv * vcv
             c2 = (d * d) / ((t * t + fx2 * (g * g) + fy2 * (gv * gv)) * q2r[u])
             c2 = _ONE if c2 > _ONE else c2  # NaN (no surface around) stays NaN
+            seen = c2 == c2  # a surface around the pixel
+            grazing = c2 < cos2_min  # its dots are not decoded; its window may still read it
+            c2 = cos2_min if grazing else c2  # the noise of the steepest angle the sensor decodes
             x = np.sqrt(c2)
             theta = np.sqrt(_ONE - x) * (
                 _A0 + x * (_A1 + x * (_A2 + x * (_A3 + x * (_A4 + x * (_A5 + x * (_A6 + x * _A7))))))
@@ -173,7 +176,8 @@ def quantise_frame(
             q = np.rint(d + np.sqrt(var if var > _ZERO else _ZERO) * noise[u])
             val = k_out / q
             val = np.rint(val) if mm else val
-            ok = (zz >= z_min) & (zz <= z_hi) & (c2 >= cos2_min) & (q >= dq_min) & lit[u]
+            ok = (zz >= z_min) & (zz <= z_hi) & seen & (q >= dq_min) & lit[u]
+            val = -val if grazing else val  # marked for the window pass, which decides and unmarks
             out[v, u] = val if ok else _ZERO
 
 
@@ -187,6 +191,9 @@ def window_filter(
     cols: np.ndarray,
 ) -> None:
     """Zero the readings whose window has too few dots or puts them on its minority surface.
+
+    A negative reading is a pixel seen at a grazing angle (its own dots are not decoded): it does not
+    count as a dot, and it reads (made positive) when its window has enough dots.
 
     One pass for the three window sums of :func:`him.depth.disparity.window_keep` (the reading count
     ``n`` and the sums of the ideal disparity ``d`` and of ``d²`` over the pixels with a reading): per
@@ -232,7 +239,7 @@ def window_filter(
     for v in range(h):
         hi, lo = min(v + r + 1, h), max(v - r, 0)
         for u in range(w):
-            if reading[v, u] > 0:
+            if reading[v, u] != 0:
                 nn = cols[0, hi, u] - cols[0, lo, u]
                 m = (cols[1, hi, u] - cols[1, lo, u]) / nn
                 var = (cols[2, hi, u] - cols[2, lo, u]) / nn - m * m
@@ -240,6 +247,8 @@ def window_filter(
                 minority = (var > (ratio * m) * (ratio * m)) and (e * e > var)
                 if nn < min_count[v, u] or minority:
                     reading[v, u] = 0
+                elif reading[v, u] < 0:
+                    reading[v, u] = -reading[v, u]
 
 
 def resample_frame(

@@ -166,6 +166,7 @@ def window_keep(
     k: int,
     min_count: np.ndarray,
     mixed_ratio: float,
+    grazing: np.ndarray | None = None,
 ) -> np.ndarray:
     """(H, W) bool: pixels whose correlation window gives a reading (see the module docstring).
 
@@ -175,8 +176,11 @@ def window_keep(
         k: window side, pixels (odd).
         min_count: (H, W) least number of window pixels with a reading, ``min_dot_fraction · N``.
         mixed_ratio: relative disparity spread above which the window straddles depths.
+        grazing: (H, W) bool, pixels seen beyond the incidence cut-off: their own dots are not decoded,
+            so they do not count as dots of any window, but they read when their window has enough.
     """
-    valid = reading > 0
+    has = reading > 0
+    valid = has if grazing is None else has & ~grazing
     d = np.where(valid, disp, 0).astype(np.float64)
     n = box_sum(valid, k)
     s1 = box_sum(d, k)
@@ -185,5 +189,5 @@ def window_keep(
         m = s1 / n
         var = s2 / n - m * m
         mixed = var > (mixed_ratio * m) ** 2
-        minority = mixed & ((m - d) ** 2 > var)
-    return valid & (n >= min_count) & ~minority
+        minority = mixed & ((m - disp.astype(np.float64)) ** 2 > var)
+    return has & (n >= min_count) & ~minority

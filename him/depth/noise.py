@@ -4,9 +4,12 @@ The model, applied to an ideal depth image ``z`` (metres along the optical axis)
 
 1. **Projector shadow** (:mod:`him.depth.shadow`): no reading where the projector, a baseline
    ``b = 7.5 cm`` beside the camera, cannot light the point.
-2. **Working range and incidence**: no reading outside ``[z_min, z_max]`` (0.4–4 m), where nothing was
-   hit, or where the angle θ between camera ray and surface normal (:mod:`him.depth.incidence`)
-   exceeds ``max_incidence_deg`` (80°).
+2. **Working range and incidence**: no reading outside ``[z_min, z_max]`` (0.4–4 m) or where nothing
+   was hit. Where the angle θ between camera ray and surface normal (:mod:`him.depth.incidence`)
+   exceeds ``max_incidence_deg`` (80°) the projected dots are too stretched to decode: such a pixel
+   is no dot of any correlation window, but it reads when its own window holds enough dots (step 4),
+   with the noise of that steepest decodable angle — so a grazing silhouette loses its pixels
+   together, as the sensor's window does, not one by one.
 3. **Axial noise and disparity quantisation**: the sensor measures disparity ``d = f·b/z`` in steps of
    1/8 px and reports ``f·b/d``, so its depth step is ``Δ ≈ z²/(8 f b)`` (2.9 mm at 1 m, 26 mm at
    3 m). Nguyen, Izadi & Lovell (2012, "Modeling Kinect sensor noise for improved 3D reconstruction
@@ -193,6 +196,7 @@ class KinectDepthSimulator:
         self._f = [np.empty((rows, w), np.float32) for _ in range(4)]
         self._i = [np.empty((rows, w), np.int32) for _ in range(2)]
         self._b = [np.empty((rows, w), bool) for _ in range(2)]
+        self._grazing = np.zeros((h, w), bool)
         r = 0
         if lateral is not None:
             dv, du = lateral
@@ -267,7 +271,9 @@ class KinectDepthSimulator:
             for r0 in range(0, h, self._rows):
                 r1 = min(r0 + self._rows, h)
                 self._band(z, r0, r1, field[r0:r1], z_hi, interior[r0:r1])
-            keep = window_keep(interior, disp, p.window_px, self._min_count, p.mixed_depth_ratio)
+            keep = window_keep(
+                interior, disp, p.window_px, self._min_count, p.mixed_depth_ratio, grazing=self._grazing
+            )
             np.copyto(interior, 0, where=~keep)
         out = np.empty((h, w), dtype)
         if not self._r:
@@ -296,8 +302,12 @@ class KinectDepthSimulator:
         np.greater(valid, tmp, out=valid)  # valid and not shadowed
         d2, cos2 = f3, f2
         self._inc.cos2(self._disp, r0, r1, d2, cos2)
-        np.greater_equal(cos2, self._cos2_min, out=tmp)
+        np.equal(cos2, cos2, out=tmp)  # a surface around the pixel (NaN: none)
         valid &= tmp
+        # Seen at a grazing angle, a pixel's own dots are not decoded: its window decides whether it
+        # reads (window_keep), with the noise of the steepest angle the sensor decodes.
+        np.less(cos2, self._cos2_min, out=self._grazing[r0:r1])
+        np.maximum(cos2, self._cos2_min, out=cos2)
         # σz(z, θ) of Nguyen et al., then σ of the added noise in disparity steps.
         np.sqrt(cos2, out=f1)
         np.arccos(f1, out=f1)

@@ -92,3 +92,22 @@ def test_minority_pixels_of_a_window_read_nothing():
 def test_out_of_range_sensor_parameters_are_refused(kwargs, match):
     with pytest.raises(InvalidInputError, match=match):
         KinectV1Params(**kwargs)
+
+
+def test_grazing_pixels_read_through_their_window_but_are_not_its_dots():
+    from him.depth.disparity import window_keep
+
+    h = w = 15
+    reading = np.full((h, w), 1000.0, np.float32)
+    disp = np.full((h, w), 50.0, np.float32)
+    min_count = np.full((h, w), 0.5 * 9 * 9)  # windows wholly inside the image (rows and columns 4-10)
+    grazing = np.zeros((h, w), bool)
+    grazing[:, 7] = True  # a one-pixel grazing line across a plane: the sensor reads it from its window
+    keep = window_keep(reading, disp, 9, min_count, 0.02, grazing=grazing)
+    assert keep[4:11, 7].all()
+    # a grazing band wider than half a window leaves its centre without enough dots
+    grazing[:, 5:10] = True
+    keep = window_keep(reading, disp, 9, min_count, 0.02, grazing=grazing)
+    assert not keep[7, 7] and keep[7, 2]
+    # without the mask, every reading pixel counts as a dot
+    assert window_keep(reading, disp, 9, min_count, 0.02)[4:11, 4:11].all()

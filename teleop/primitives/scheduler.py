@@ -70,8 +70,9 @@ import numpy.typing as npt
 from him._validation import check_positive, format_choices
 from him.errors import InvalidInputError
 from him.motions import REST_LABEL
-from teleop.primitives.base import Primitive, minjerk
+from teleop.primitives.base import Primitive
 from teleop.primitives.limiter import RateLimiter, peak_rates
+from teleop.primitives.nodes import BlendNode, Node, PoseNode, RunNode
 
 __all__ = ["MAX_ACCEL", "MAX_BLEND_DEPTH", "MAX_SPEED", "PrimitiveScheduler", "SchedulerOutput", "peak_rates"]
 
@@ -83,9 +84,6 @@ MAX_ACCEL = 15.0
 """Default bound on each fingertip target's acceleration, m/s² (see the module docstring)."""
 MAX_BLEND_DEPTH = 8
 """Most cross-fades nested inside one another before the oldest is frozen."""
-LOOKAHEAD = 32
-"""Ticks a running primitive is evaluated ahead in one batch (see ``_Run``)."""
-_ALL = np.ones(5, dtype=bool)
 
 
 class SchedulerOutput(NamedTuple):
@@ -105,70 +103,6 @@ class SchedulerOutput(NamedTuple):
     motion: int
     phase: float
     state: str
-
-
-class _Pose:
-    """A constant pose; ``kind`` "rest" or "hold" names the state it stands for at the top."""
-
-    def __init__(self, pose: np.ndarray, kind: str = "rest") -> None:
-        self.pose, self.kind, self.mask = pose, kind, _ALL
-
-    def value(self, t: float) -> np.ndarray:
-        return self.pose
-
-
-class _Run:
-    """One execution of a primitive started at ``t0``.
-
-    Control ticks come at a steady rate, and a primitive costs about as much to evaluate at
-    :data:`LOOKAHEAD` times as at one, so :meth:`value` evaluates it ahead on the grid the calls follow
-    (the step between the last two) and answers later calls that fall on that grid from the batch. A
-    call off the grid (within 1e-9 of a step) starts a new batch there, so every value is the
-    primitive's own at the requested time.
-    """
-
-    def __init__(self, primitive: Primitive, label: int, t0: float) -> None:
-        self.primitive, self.label, self.t0 = primitive, label, t0
-        self.end = t0 + primitive.duration
-        self.mask = primitive.finger_mask
-        self._prev: float | None = None
-        self._base, self._step, self._batch = 0.0, 0.0, np.empty((0, 5, 3))
-
-    def value(self, t: float) -> np.ndarray:
-        r = t - self.t0
-        h, n = self._step, len(self._batch)
-        if n and h > 0.0:
-            j = round((r - self._base) / h)
-            if 0 <= j < n and abs(self._base + j * h - r) <= 1e-9 * h:
-                self._prev = r
-                return self._batch[j]
-        h = r - self._prev if self._prev is not None else 0.0
-        self._prev = r
-        if h <= 0.0:
-            self._batch = np.empty((0, 5, 3))
-            return self.primitive.targets(np.array([r]))[0]
-        self._base, self._step = r, h
-        self._batch = self.primitive.targets(r + h * np.arange(LOOKAHEAD))
-        return self._batch[0]
-
-    def phase(self, t: float) -> float:
-        return float(np.clip((t - self.t0) / self.primitive.duration, 0.0, 1.0))
-
-
-class _Blend:
-    """Minimum-jerk cross-fade from ``src`` (a continuation) to ``dst`` over [t0, t0 + duration]."""
-
-    def __init__(self, src: _Node, dst: _Pose | _Run, t0: float, duration: float) -> None:
-        self.src, self.dst, self.t0, self.end = src, dst, t0, t0 + duration
-        self.mask = src.mask | dst.mask
-        self.depth = 1 + (src.depth if isinstance(src, _Blend) else 0)
-
-    def value(self, t: float) -> np.ndarray:
-        w = float(minjerk((t - self.t0) / (self.end - self.t0)))
-        return (1.0 - w) * self.src.value(t) + w * self.dst.value(t)
-
-
-_Node = _Pose | _Run | _Blend
 
 
 def _check_primitives(primitives: Mapping[int, Primitive] | Iterable[Primitive]) -> dict[int, Primitive]:
@@ -287,7 +221,7 @@ class PrimitiveScheduler:
     # -- state -------------------------------------------------------------------------------------
     def reset(self) -> None:
         """Back to rest, no held label, no stall, clock forgotten (the next call may start at any t)."""
-        self._node: _Node = _Pose(self.rest)
+        self._node: Node = PoseNode(self.rest)
         self._held: int | None = None
         self._t: float | None = None
         self._last_data: float | None = None
@@ -334,48 +268,48 @@ class PrimitiveScheduler:
             self._held = None
             logger.info("stream stalled: no data since t = %.3f s; holding the targets", self._last_data)
             node = self._node
-            if not (isinstance(node, _Pose) and node.kind == "rest"):  # at rest there is nothing to hold
-                self._node = _Pose(self._finite(node.value(t)), "hold")
+            if not (isinstance(node, PoseNode) and node.kind == "rest"):  # at rest there is nothing to hold
+                self._node = PoseNode(self._finite(node.value(t)), "hold")
                 self._transitions(t)
 
     def _transitions(self, t: float) -> None:
         while True:
             node = self._node
-            if isinstance(node, _Blend):
+            if isinstance(node, BlendNode):
                 if t >= node.end:
                     self._node = node.dst
                     continue
                 node.src = self._prune(node.src, t)
-            elif isinstance(node, _Run) and t >= node.end:
+            elif isinstance(node, RunNode) and t >= node.end:
                 if self.repeat and self._held == node.label:
-                    self._node = _Run(node.primitive, node.label, node.end)
+                    self._node = RunNode(node.primitive, node.label, node.end)
                     continue
                 end = self._finite(node.value(node.end))
                 if np.abs(end - self.rest).max() <= 1e-9:
-                    self._node = _Pose(self.rest)
+                    self._node = PoseNode(self.rest)
                 else:
-                    self._node = _Blend(_Pose(end), _Pose(self.rest), node.end, self.blend_s)
+                    self._node = BlendNode(PoseNode(end), PoseNode(self.rest), node.end, self.blend_s)
                 continue
-            elif isinstance(node, _Pose) and node.kind == "hold" and self._stall_start is not None:
+            elif isinstance(node, PoseNode) and node.kind == "hold" and self._stall_start is not None:
                 t_ret = self._stall_start + self.stall_hold_s
                 if t >= t_ret:
-                    self._node = _Blend(node, _Pose(self.rest), t_ret, self.blend_s)
+                    self._node = BlendNode(node, PoseNode(self.rest), t_ret, self.blend_s)
                     continue
             return
 
-    def _prune(self, node: _Node, t: float) -> _Node:
+    def _prune(self, node: Node, t: float) -> Node:
         """A continuation with its finished cross-fades replaced by their destinations."""
-        while isinstance(node, _Blend) and t >= node.end:
+        while isinstance(node, BlendNode) and t >= node.end:
             node = node.dst
-        if isinstance(node, _Blend):
+        if isinstance(node, BlendNode):
             node.src = self._prune(node.src, t)
         return node
 
-    def _blend_to(self, dst: _Pose | _Run, t: float) -> None:
+    def _blend_to(self, dst: PoseNode | RunNode, t: float) -> None:
         src = self._node
-        if isinstance(src, _Blend) and src.depth >= MAX_BLEND_DEPTH:
-            src = _Pose(self._finite(src.value(t)))
-        self._node = _Blend(src, dst, t, self.blend_s)
+        if isinstance(src, BlendNode) and src.depth >= MAX_BLEND_DEPTH:
+            src = PoseNode(self._finite(src.value(t)))
+        self._node = BlendNode(src, dst, t, self.blend_s)
 
     # -- events ------------------------------------------------------------------------------------
     def command(self, label: int, t: float) -> None:
@@ -408,7 +342,7 @@ class PrimitiveScheduler:
         if lab == self._held:
             return
         self._held = lab
-        self._blend_to(_Run(self.primitives[lab], lab, tt), tt)
+        self._blend_to(RunNode(self.primitives[lab], lab, tt), tt)
 
     def offset(self, t: float) -> None:
         """The motion ended at ``t`` seconds: return to rest from wherever the targets are.
@@ -420,10 +354,10 @@ class PrimitiveScheduler:
         self._advance(tt)
         self._held = None
         node = self._node
-        resting = isinstance(node, _Pose) and node.kind == "rest"
-        returning = isinstance(node, _Blend) and isinstance(node.dst, _Pose)
+        resting = isinstance(node, PoseNode) and node.kind == "rest"
+        returning = isinstance(node, BlendNode) and isinstance(node.dst, PoseNode)
         if not (resting or returning):
-            self._blend_to(_Pose(self.rest), tt)
+            self._blend_to(PoseNode(self.rest), tt)
 
     def data(self, t: float) -> None:
         """Stream data arrived at ``t`` seconds: the stream is alive; a stall ends.
@@ -437,8 +371,8 @@ class PrimitiveScheduler:
         if self._stall_start is not None:
             self._stall_start = None
             logger.info("stream resumed at t = %.3f s", tt)
-            if isinstance(self._node, _Pose) and self._node.kind == "hold":
-                self._blend_to(_Pose(self.rest), tt)
+            if isinstance(self._node, PoseNode) and self._node.kind == "hold":
+                self._blend_to(PoseNode(self.rest), tt)
 
     # -- output ------------------------------------------------------------------------------------
     def targets(self, t: float) -> SchedulerOutput:
@@ -461,11 +395,11 @@ class PrimitiveScheduler:
         self._ref = ref.copy()
         out = self._limiter.step(ref, tt)
         motion, phase = REST_LABEL, float("nan")
-        if isinstance(node, _Blend):
-            state = "blend" if isinstance(node.dst, _Run) else "return"
+        if isinstance(node, BlendNode):
+            state = "blend" if isinstance(node.dst, RunNode) else "return"
         else:
-            state = node.kind if isinstance(node, _Pose) else "run"
-        run = node.dst if isinstance(node, _Blend) else node
-        if isinstance(run, _Run):
+            state = node.kind if isinstance(node, PoseNode) else "run"
+        run = node.dst if isinstance(node, BlendNode) else node
+        if isinstance(run, RunNode):
             motion, phase = run.label, run.phase(tt)
         return SchedulerOutput(out, node.mask.copy(), motion, phase, state)

@@ -3,7 +3,10 @@
 Measures the median wall-clock time per frame of :func:`him.depth.features.kinect_features` on
 synthetic 200 × 200 RGB-D crops (the paper's crop size), on the same crops without colour, and on the
 real Kinect v1 depth crops of ``../shared/data/real/asl_kinect_depth`` when present (depth only, focal
-length 580 px assumed), and the time this implies for the paper's 2000 colour + depth images.
+length 580 px assumed), and the time this implies for the paper's 2000 colour + depth images. The
+compiled path (numba) and the numpy path (``HIM_DEPTH_BACKEND=numpy``) run side by side, frame after
+frame, with a floor: one OpenCV pass over the crop (a 5 × 5 median filter of its 8-bit mask), and the
+ratios between them; the vectors of both paths are checked equal.
 
     python benchmarks/bench_depth_features.py [--quick]
 """
@@ -11,6 +14,7 @@ length 580 px assumed), and the time this implies for the paper's 2000 colour + 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from pathlib import Path
 
@@ -46,28 +50,44 @@ def synthetic_crop(rng: np.random.Generator, desk_mm: float) -> tuple[np.ndarray
     return z.astype(np.uint16), rgb
 
 
-def time_frames(frames: list[tuple[np.ndarray, np.ndarray | None]], repeats: int) -> tuple[float, float]:
-    """Median seconds per frame over ``repeats`` passes, and the fraction of valid frames."""
+def time_frames(
+    frames: list[tuple[np.ndarray, np.ndarray | None]], repeats: int
+) -> tuple[dict[str, float], float]:
+    """Median seconds per frame of each path and of the floor over ``repeats`` passes; valid fraction."""
     params = KinectFeatureParams()
-    per_frame: list[float] = []
+    times: dict[str, list[float]] = {"numba": [], "numpy": [], "floor": []}
     valid = 0
     for rep in range(repeats):
         for depth, rgb in frames:
             k = CameraIntrinsics(depth.shape[1], depth.shape[0], 580.0, 580.0, 0.0, 0.0)
+            vectors = []
+            for backend in ("numba", "numpy"):
+                os.environ["HIM_DEPTH_BACKEND"] = backend
+                t0 = time.perf_counter()
+                r = kinect_features(depth, rgb, k, params)
+                times[backend].append(time.perf_counter() - t0)
+                vectors.append(r.vector)
+            mask = (depth > 0).astype(np.uint8)
             t0 = time.perf_counter()
-            r = kinect_features(depth, rgb, k, params)
-            per_frame.append(time.perf_counter() - t0)
+            cv2.medianBlur(mask, 5)
+            times["floor"].append(time.perf_counter() - t0)
+            if not np.array_equal(*vectors):
+                raise SystemExit("the compiled and numpy paths gave different feature vectors")
             valid += r.valid if rep == 0 else 0
-    return float(np.median(per_frame)), valid / len(frames)
+    os.environ.pop("HIM_DEPTH_BACKEND", None)
+    return {name: float(np.median(t)) for name, t in times.items()}, valid / len(frames)
 
 
 def report(name: str, frames: list[tuple[np.ndarray, np.ndarray | None]], repeats: int) -> None:
     """Print one benchmark line."""
     t, ok = time_frames(frames, repeats)
     shape = "x".join(str(s) for s in frames[0][0].shape)
+    fast, ref, floor = t["numba"], t["numpy"], t["floor"]
     print(
-        f"{name:<28} {len(frames):>4} frames ({shape} first)  median {1e3 * t:6.2f} ms/frame  "
-        f"{1 / t:7.1f} frames/s  {PAPER_FRAMES} frames: {PAPER_FRAMES * t:6.2f} s  valid {100 * ok:5.1f} %"
+        f"{name:<28} {len(frames):>4} frames ({shape} first)  numba {1e3 * fast:6.2f} ms  numpy "
+        f"{1e3 * ref:6.2f} ms ({ref / fast:4.1f}x)  floor {1e3 * floor:5.3f} ms "
+        f"(numba {fast / floor:5.1f}x)  {PAPER_FRAMES} frames: {PAPER_FRAMES * fast:5.2f} s  "
+        f"valid {100 * ok:5.1f} %"
     )
 
 
@@ -78,7 +98,12 @@ def main() -> None:
     args = parser.parse_args()
     n_synth, repeats = (20, 1) if args.quick else (100, 3)
     rng = np.random.default_rng(0)
-    print(f"kinect_features, default KinectFeatureParams (D = {KinectFeatureParams().n_features})")
+    print(
+        f"kinect_features, default KinectFeatureParams (D = {KinectFeatureParams().n_features}); medians, "
+        "numba and numpy paths and the floor (one cv2.medianBlur of the crop) side by side"
+    )
+    warm = synthetic_crop(np.random.default_rng(1), 750.0)
+    kinect_features(*warm, CameraIntrinsics(200, 200, 580.0, 580.0, 0.0, 0.0))  # compile / load the kernels
     rgbd = [synthetic_crop(rng, 750.0) for _ in range(n_synth)]  # desk 5 cm behind: colour separates
     report("synthetic 200x200 RGB-D", [(d, c) for d, c in rgbd], repeats)
     depth_only = [synthetic_crop(rng, 950.0)[0] for _ in range(n_synth)]  # desk 25 cm behind

@@ -34,6 +34,8 @@ __all__ = [
     "SKIN_CB_RANGE",
     "SKIN_CR_RANGE",
     "SKIN_MIN_CHROMA",
+    "YCBCR_MATRIX",
+    "YCBCR_OFFSET",
     "check_range",
     "rgb_to_cr",
     "rgb_to_ycbcr",
@@ -49,14 +51,18 @@ SKIN_CB_RANGE: tuple[float, float] = (77.0, 127.0)
 SKIN_MIN_CHROMA: float = 6.0
 """Smallest distance of a skin pixel's (Cb, Cr) from the grey axis (128, 128), Eq. 16 units."""
 
-_M = np.array(
+YCBCR_MATRIX = np.array(
     [
         [0.257, 0.564, 0.098],
         [-0.148, -0.291, 0.439],
         [0.439, -0.368, -0.071],
     ]
 )
-_OFFSET = np.array([16.0, 128.0, 128.0])
+"""(3, 3) Eq. 16: rows give Y, Cb, Cr from (R, G, B)."""
+YCBCR_OFFSET = np.array([16.0, 128.0, 128.0])
+"""(3,) Eq. 16: the offsets of Y, Cb, Cr."""
+YCBCR_MATRIX.flags.writeable = False
+YCBCR_OFFSET.flags.writeable = False
 
 
 def _as_rgb(rgb: npt.ArrayLike) -> np.ndarray:
@@ -85,7 +91,7 @@ def check_range(value: object, name: str, lo: float = 0.0, hi: float = 255.0) ->
 
 def rgb_to_ycbcr(rgb: npt.ArrayLike) -> np.ndarray:
     """Eq. 16: ``(..., 3)`` RGB in 0–255 → ``(..., 3)`` float64 (Y, Cb, Cr)."""
-    return _as_rgb(rgb) @ _M.T + _OFFSET
+    return _as_rgb(rgb) @ YCBCR_MATRIX.T + YCBCR_OFFSET
 
 
 def rgb_to_cr(rgb: npt.ArrayLike) -> np.ndarray:

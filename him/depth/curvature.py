@@ -5,10 +5,14 @@
 bilinearly half a pixel outside the contour along the outward normal (see :mod:`him.depth.features`).
 
 The disc sums are evaluated only where they are needed, at the bilinear corners of the contour samples
-(a few thousand points, against the whole window that a filter would cover). Each disc splits into its
-weight-1 interior, one run per row counted from row prefix sums of the mask in O(1), and its rim of
-fractional weights (about ``2πr`` pixels) summed directly. The sums are exact up to float64 rounding
-and are stored, like a filter response, in float32.
+(a few thousand points, against the whole window that a filter would cover), each once. They are exact:
+every float32 disc weight is a whole multiple of ``2^-61``, so the weights are added as int64 integers
+and only the total is rounded, once, to float32 (a filter response's type), whatever the order of the
+additions (:mod:`him.depth._disc_kernels`). Compiled, a disc is summed along the rows (or the columns,
+whichever cross fewer edges of the mask) as runs of the mask, each weighing the difference of two
+running sums of the kernel row, for 16 radii at once; the numpy path counts each disc's weight-1
+interior from row prefix sums and adds its rim of fractional weights (about ``2πr`` pixels). Both give
+the same bits.
 
 Memory and time grow with the disc radius (the window is padded by the largest radius, and a disc's
 rim has about ``2πr`` pixels): radii are limited to :data:`MAX_DISC_RADIUS_PX` = 512 px, about 18 times
@@ -16,21 +20,24 @@ the paper's largest disc (3 cm) on a Kinect v1 hand at 0.6 m (29 px), and more t
 half-diagonal of a 640 × 480 frame. :func:`contour_disc_fractions` refuses larger radii;
 :func:`him.depth.features.kinect_features` reports such a frame as not valid.
 
-The loop runs compiled with numba (``cache=True``; where no cache directory is writable it compiles
-per process, about a second on first use).
+The compiled path needs numba (``cache=True``; where no cache directory is writable it compiles per
+process, seconds on first use) and discs of at most 64 px; ``HIM_DEPTH_BACKEND=numpy`` forces numpy.
 """
 
 from __future__ import annotations
 
 import functools
 import logging
-from collections.abc import Callable
+from types import SimpleNamespace
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from him.depth._checks import check_int
+from him.depth._disc_kernels import FIXED_BITS
+from him.depth._kernels import resolve_backend
+from him.depth._numba import LANES, compile_kernels
 from him.errors import InvalidInputError
 
 __all__ = [
@@ -49,6 +56,8 @@ MAX_N_BINS = 1000
 """Largest number of histogram bins of :func:`curvature_features`."""
 _CACHED_GRID_MAX = 128
 """Radius grids up to this half-size are cached (66 KB each at most); larger ones are rebuilt."""
+_TABLE_MAX_PX = 64
+"""Largest disc half-size summed by the compiled row tables (2 MB per 16 radii); larger: numpy."""
 
 
 def metric_radius_px(radius_m: npt.ArrayLike, depth_m: float, fx: float) -> np.ndarray:
@@ -99,109 +108,99 @@ def _disc_kernel(radius_px: float) -> np.ndarray:
     return k / k.sum()
 
 
-@functools.lru_cache(maxsize=1024)
-def _disc_plan(radius_px: float) -> tuple[np.ndarray, ...]:
-    """The disc of :func:`_disc_kernel` as weight-1 row runs and a rim of fractional weights.
-
-    Returns ``(run_dy, run_lo, run_hi, inner_w, rim_dy, rim_dx, rim_w)``: the run of row ``dy`` covers
-    ``dx`` in ``[lo, hi]``, each of its pixels weighing ``inner_w`` (1-element float64); the rim pixels
-    ``(dy, dx)`` weigh ``rim_w`` (float64 of the float32 normalised kernel).
-    """
-    k = _disc_kernel(radius_px)
-    n = k.shape[0] // 2
-    raw = np.clip(np.float32(radius_px + 0.5) - _radius_grid(n), 0.0, 1.0)
-    inner = raw == 1.0  # a run per row: ρ grows with |dx|
-    rows = np.flatnonzero(inner.any(axis=1))
-    lo = np.argmax(inner[rows], axis=1)
-    hi = lo + inner[rows].sum(axis=1) - 1
-    inner_w = np.array([k[inner][0] if rows.size else 0.0], dtype=np.float64)
-    rim_dy, rim_dx = np.nonzero((raw > 0) & ~inner)
-    return (
-        rows - n,
-        lo - n,
-        hi - n,
-        inner_w,
-        rim_dy - n,
-        rim_dx - n,
-        k[rim_dy, rim_dx].astype(np.float64),
-    )
+def _fixed_weights(radius_px: float) -> np.ndarray:
+    """The disc of :func:`_disc_kernel` in int64 units of ``2^-FIXED_BITS`` (exact: see
+    :mod:`him.depth._disc_kernels`)."""
+    return np.rint(_disc_kernel(radius_px).astype(np.float64) * 2.0**FIXED_BITS).astype(np.int64)
 
 
-def _disc_sums_loop(
-    prefix: np.ndarray,
-    mask: np.ndarray,
-    base: np.ndarray,
-    prefix_base: np.ndarray,
-    run_off: np.ndarray,
-    run_a: np.ndarray,
-    run_b: np.ndarray,
-    inner_w: np.ndarray,
-    rim_off: np.ndarray,
-    rim_o: np.ndarray,
-    rim_w: np.ndarray,
-    out: np.ndarray,
-) -> None:
-    """``out[u, j]`` = weighted mask sum of disc ``u`` centred on pixel ``j`` (float32).
-
-    Flat indices: ``mask`` is the (H·W,) float64 mask and ``base[j]`` the centre's index in it;
-    ``prefix`` the (H·(W + 1),) row prefix counts (``prefix[y, x]`` = mask pixels in ``mask[y, :x]``)
-    and ``prefix_base[j]`` the centre's index there. Disc ``u`` has the weight-1 runs
-    ``run_off[u]:run_off[u + 1]`` (count ``prefix[pb + run_b] − prefix[pb + run_a]``) and the rim
-    pixels ``rim_off[u]:rim_off[u + 1]`` at offsets ``rim_o`` with weights ``rim_w``.
-    """
-    for u in range(out.shape[0]):
-        r0, r1, t0, t1, wi = run_off[u], run_off[u + 1], rim_off[u], rim_off[u + 1], inner_w[u]
-        for j in range(base.size):
-            b, pb = base[j], prefix_base[j]
-            count = 0
-            for s in range(r0, r1):
-                count += prefix[pb + run_b[s]] - prefix[pb + run_a[s]]
-            acc = 0.0
-            for t in range(t0, t1):
-                acc += rim_w[t] * mask[b + rim_o[t]]
-            out[u, j] = count * wi + acc
+def _disc_sums_numpy(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """:func:`_disc_sums` with numpy: per disc, its weight-1 interior counted from row prefix sums (one
+    run per row) and its rim of fractional weights summed directly, as integers."""
+    h, w = mask_u8.shape
+    prefix = np.zeros((h, w + 1), dtype=np.int64)
+    np.cumsum(mask_u8, axis=1, dtype=np.int64, out=prefix[:, 1:])
+    flat, pflat = mask_u8.ravel(), prefix.ravel()
+    base, pbase = ys * w + xs, ys * (w + 1) + xs
+    out = np.empty((radii.size, ys.size), dtype=np.float32)
+    chunk = max(1, 2**22 // max(1, int(np.ceil(radii.max() + 0.5)) * 8))
+    for u, r in enumerate(radii):
+        fixed = _fixed_weights(float(r))
+        n = fixed.shape[0] // 2
+        raw = np.clip(np.float32(r + 0.5) - _radius_grid(n), 0.0, 1.0)
+        inner = raw == 1.0  # a run per row: ρ grows with |dx|
+        rows = np.flatnonzero(inner.any(axis=1))
+        lo = np.argmax(inner[rows], axis=1)
+        hi = lo + inner[rows].sum(axis=1) - 1
+        w_inner = fixed[inner][0] if rows.size else 0
+        run_a = (rows - n) * (w + 1) + lo - n
+        run_b = (rows - n) * (w + 1) + hi - n + 1
+        rim_dy, rim_dx = np.nonzero((raw > 0) & ~inner)
+        rim_o = (rim_dy - n) * w + rim_dx - n
+        rim_w = fixed[rim_dy, rim_dx]
+        for j0 in range(0, ys.size, chunk):
+            pb, b = pbase[j0 : j0 + chunk, None], base[j0 : j0 + chunk, None]
+            count = (pflat[pb + run_b] - pflat[pb + run_a]).sum(axis=1)
+            total = count * w_inner + (flat[b + rim_o] * rim_w).sum(axis=1)
+            out[u, j0 : j0 + chunk] = total.astype(np.float32)
+    out *= np.float32(2.0**-FIXED_BITS)
+    return out
 
 
 @functools.lru_cache(maxsize=1)
-def _compiled_disc_sums() -> Callable[..., None]:
-    import numba
+def _compiled_tables() -> SimpleNamespace | None:
+    """The compiled disc sums, or None without numba or where their disc kernels differ from numpy's."""
+    from him.depth import _disc_kernels as dk
 
-    try:
-        return numba.njit(cache=True, nogil=True)(_disc_sums_loop)
-    except RuntimeError as exc:  # no writable cache directory
-        log.debug("numba cache unavailable (%s); compiling the disc sums without it", exc)
-        return numba.njit(cache=False, nogil=True)(_disc_sums_loop)
+    k = compile_kernels(
+        (dk.pairwise_sum32, dk.disc_tables, dk.row_transitions, dk.disc_sums_table, dk.disc_fractions)
+    )
+    if k is None:
+        return None
+    probe = np.array([0.3, 0.7, 3.3, 7.9, 12.9, 25.2, 47.6, 63.4])
+    m = int(np.ceil(probe.max() + 0.5))
+    table = np.empty((2 * m + 1, 2 * m + 2, LANES), np.int64)
+    k.disc_tables(probe, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
+    for u, r in enumerate(probe):
+        f = _fixed_weights(float(r))
+        n = f.shape[0] // 2
+        expect = np.zeros((2 * m + 1, 2 * m + 2), np.int64)
+        np.cumsum(f, axis=1, out=expect[m - n : m + n + 1, m - n + 1 : m + n + 2])
+        expect[m - n : m + n + 1, m + n + 2 :] = expect[m - n : m + n + 1, m + n + 1 : m + n + 2]
+        if not np.array_equal(table[:, :, u], expect):
+            log.debug("compiled disc kernels differ from numpy's at radius %g; using numpy", r)
+            return None
+    return k
+
+
+def _table_kernels() -> SimpleNamespace | None:
+    """:func:`_compiled_tables`, or None with ``HIM_DEPTH_BACKEND=numpy``."""
+    return None if resolve_backend(None) == "numpy" else _compiled_tables()
+
+
+def _tables(k: SimpleNamespace, radii: np.ndarray, m: int) -> np.ndarray:
+    """The row tables of :func:`him.depth._disc_kernels.disc_tables` for discs up to ``m`` px."""
+    table = np.empty((2 * m + 1, 2 * m + 2, -(-radii.size // LANES) * LANES), np.int64)
+    k.disc_tables(radii, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
+    return table
 
 
 def _disc_sums(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii: np.ndarray) -> np.ndarray:
     """(U, n) float32 sums of the normalised disc kernels over ``mask_u8`` at pixels ``(ys, xs)``.
 
-    The discs must lie inside ``mask_u8`` (the caller pads it).
+    The discs must lie inside ``mask_u8`` (the caller pads it). Exact sums rounded once to float32
+    (:mod:`him.depth._disc_kernels`); compiled up to discs of :data:`_TABLE_MAX_PX` px.
     """
-    plans = [_disc_plan(float(r)) for r in radii]
-    run_off = np.cumsum([0] + [p[0].size for p in plans])
-    rim_off = np.cumsum([0] + [p[4].size for p in plans])
-    run_dy, run_lo, run_hi, inner_w, rim_dy, rim_dx, rim_w = (
-        np.concatenate([p[i] for p in plans]) for i in range(7)
-    )
+    m = int(np.ceil(radii.max() + 0.5))
+    k = _table_kernels() if m <= _TABLE_MAX_PX else None
+    if k is None:
+        return _disc_sums_numpy(mask_u8, ys, xs, radii)
+    table = _tables(k, radii, m)
     h, w = mask_u8.shape
-    prefix = np.zeros((h, w + 1), dtype=np.int32)
-    np.cumsum(mask_u8, axis=1, dtype=np.int32, out=prefix[:, 1:])
-    out = np.empty((radii.size, ys.size), dtype=np.float32)
-    _compiled_disc_sums()(
-        prefix.ravel(),
-        mask_u8.astype(np.float64).ravel(),
-        ys * w + xs,
-        ys * (w + 1) + xs,
-        run_off,
-        run_dy * (w + 1) + run_lo,
-        run_dy * (w + 1) + run_hi + 1,
-        inner_w,
-        rim_off,
-        rim_dy * w + rim_dx,
-        rim_w,
-        out,
-    )
+    nxt = np.empty((h, w + 1), np.int32)
+    k.row_transitions(mask_u8, nxt)
+    out = np.empty((radii.size, ys.size), np.float32)
+    k.disc_sums_table(mask_u8, nxt, ys, xs, table, np.empty(LANES, np.int64), out)
     return out
 
 
@@ -280,6 +279,19 @@ def contour_disc_fractions(
     pad = int(np.ceil(radii.max() + 0.5)) + 1
     big = np.pad(sub_u8, pad)
     ww = big.shape[1]
+    m_px = int(np.ceil(radii.max() + 0.5))
+    k = _table_kernels() if m_px <= _TABLE_MAX_PX else None
+    if k is not None:
+        # Rows or columns, whichever cross fewer edges of the mask (the sums are the same).
+        flip = np.count_nonzero(big[1:] != big[:-1]) < np.count_nonzero(big[:, 1:] != big[:, :-1])
+        img = np.ascontiguousarray(big.T) if flip else big
+        nxt = np.empty((img.shape[0], img.shape[1] + 1), np.int32)
+        k.row_transitions(img, nxt)
+        out = np.empty((radii.size, pts.shape[0]))
+        slot = np.full(big.size, -1, np.int64)
+        weights = np.stack([w00, w10, w01, w11])
+        k.disc_fractions(img, nxt, iu + pad, iv + pad, weights, _tables(k, radii, m_px), slot, flip, out)
+        return out
     corners = np.stack([iv * ww + iu, iv * ww + iu + 1, (iv + 1) * ww + iu, (iv + 1) * ww + iu + 1])
     corners += pad * ww + pad
     # A corner of weight 0 adds 0 whatever its disc sum: those are not evaluated.

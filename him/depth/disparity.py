@@ -35,13 +35,17 @@ the image, ``N`` pixels):
    layers, the fraction of the window on the centre pixel's layer is ``p = s² / (s² + (m − d)²)``, so
    the pixel is the minority — no reading — where ``(m − d)² > s²``.
 
-The noise field is one separable filter with the tent's weights (``1, 2, …, k, …, 2, 1`` along each
-axis), which OpenCV (``cv2.sepFilter2D``, compiled and vectorised; a dependency of the package) runs in
-float32 for float32 deviates, about 10× faster than summing the window with numpy; the same field for
-both backends of :mod:`him.depth.noise`. :func:`tent_sum_numpy` is the same sum with float64 prefix
-sums, the reference it agrees with to float32 rounding (relative 10⁻⁶), so the distribution is the same.
+The noise field of the sensor model is exact integer arithmetic: its white deviates are whole multiples
+of ``2^-WHITE_BITS`` (:data:`WHITE_BITS` = 21; the Gaussian table rounded to 5·10⁻⁷ σ), summed under the
+separable tent (``1, 2, …, k, …, 2, 1`` along each axis, two ``k``-px box sums per axis) as int64 without
+rounding (:func:`tent_sum_int`, :func:`correlated_noise_int`), then scaled once to float32: the same field
+in both backends of :mod:`him.depth.noise`, whatever the order of the additions (the compiled path sums
+row by row with running sums). :func:`correlated_noise` is the same field for float deviates, through
+one OpenCV separable filter (``cv2.sepFilter2D``) in float32 (:func:`tent_sum`), and
+:func:`tent_sum_numpy` the float64 prefix sums it agrees with to float32 rounding (relative 10⁻⁶).
 The window sums of the invalidation are prefix sums (float64, sequential), identical in the numpy path
-here and the compiled path of :mod:`him.depth._kernels`.
+here and the compiled path of :mod:`him.depth._sensor_kernels`; their tests are taken times n² (no
+division).
 """
 
 from __future__ import annotations
@@ -53,15 +57,22 @@ from him.errors import InvalidInputError
 
 PIXEL_SHARE = 0.3
 """Standard deviation of each pixel's own, uncorrelated part of the unit noise (the rest is the window's)."""
+WHITE_BITS = 21
+"""The sensor model's white deviates are whole multiples of ``2^-WHITE_BITS`` (|deviate| < 4.4 < 2^3, so
+they fit float32 exactly and their tent sums int64 exactly)."""
 
 __all__ = [
     "PIXEL_SHARE",
+    "WHITE_BITS",
     "box_sum",
     "correlated_noise",
+    "correlated_noise_int",
     "in_image_counts",
     "noise_margin",
+    "noise_scales",
     "tent_norm",
     "tent_sum",
+    "tent_sum_int",
     "tent_sum_numpy",
     "tent_weights",
     "window_keep",
@@ -102,12 +113,13 @@ def tent_weights(k: int) -> np.ndarray:
     return np.concatenate([np.arange(1, k + 1), np.arange(k - 1, 0, -1)]).astype(np.float64)
 
 
-def tent_sum(white: np.ndarray, k: int) -> np.ndarray:
+def tent_sum(white: np.ndarray, k: int, work: np.ndarray | None = None) -> np.ndarray:
     """Sums of ``white`` under the separable 2-D tent of ``2k − 1`` px, on the valid part only.
 
     Args:
         white: (H + 2(k − 1), W + 2(k − 1)) float32 or float64 deviates.
         k: window side, pixels.
+        work: optional array of ``white``'s shape and dtype for OpenCV's output (else allocated).
 
     Returns:
         (H, W) sums, float32 for float32 input (float32 accumulation: relative error ~10⁻⁶), float64
@@ -117,8 +129,58 @@ def tent_sum(white: np.ndarray, k: int) -> np.ndarray:
     x = white if white.dtype in (np.float32, np.float64) else white.astype(np.float64)
     t = tent_weights(k).astype(x.dtype)
     depth = cv2.CV_32F if x.dtype == np.float32 else cv2.CV_64F
-    y = cv2.sepFilter2D(x, depth, t, t, borderType=cv2.BORDER_CONSTANT)
+    y = cv2.sepFilter2D(x, depth, t, t, dst=work, borderType=cv2.BORDER_CONSTANT)
     return y[e : x.shape[0] - e, e : x.shape[1] - e]
+
+
+def noise_scales(k: int) -> tuple[np.float64, np.float32]:
+    """The factors of :func:`correlated_noise`: of the tent sum (float64: the product is rounded once to
+    float32) and of the pixel's own deviate (float32)."""
+    a, b = PIXEL_SHARE, np.sqrt(1 - PIXEL_SHARE**2)
+    # The pixel's own deviate is also the tent's centre (weight k²): their covariance adds to the variance.
+    norm = np.sqrt(1 + 2 * a * b * k * k / tent_norm(k))
+    return np.float64(b / (tent_norm(k) * norm)), np.float32(a / norm)
+
+
+def tent_sum_int(white: np.ndarray, k: int) -> np.ndarray:
+    """:func:`tent_sum` of integer deviates, exact: (H, W) int64 from (H + 2(k − 1), W + 2(k − 1))."""
+    x = white.astype(np.int64)
+    for axis in (1, 0):
+        for _ in range(2):
+            n = x.shape[axis]
+            shape = (x.shape[0] + 1, x.shape[1]) if axis == 0 else (x.shape[0], x.shape[1] + 1)
+            c = np.zeros(shape, np.int64)
+            if axis == 1:
+                np.cumsum(x, axis=1, out=c[:, 1:])
+                x = c[:, k:] - c[:, : n + 1 - k]
+            else:
+                np.cumsum(x, axis=0, out=c[1:])
+                x = c[k:] - c[: n + 1 - k]
+    return x
+
+
+def correlated_noise_int(white: np.ndarray, k: int, out: np.ndarray) -> np.ndarray:
+    """:func:`correlated_noise` of deviates given as integers in units of ``2^-WHITE_BITS``.
+
+    The tent sums are exact (int64), then scaled once: the field is ``float32(T · c / 2^b) +
+    c_own · float32(white) / 2^b`` (float32), which the compiled sensor model computes alike.
+
+    Args:
+        white: (H + 2(k − 1), W + 2(k − 1)) int32 deviates times ``2^WHITE_BITS``.
+        k: window side, pixels.
+        out: (H, W) float32, filled.
+    """
+    h, w = out.shape
+    e = noise_margin(k)
+    if white.shape != (h + 2 * e, w + 2 * e):
+        raise InvalidInputError(
+            f"white has shape {white.shape}; expected {(h + 2 * e, w + 2 * e)} for a {k}-px window"
+        )
+    c_tent, c_own = noise_scales(k)
+    unit = np.float32(2.0**-WHITE_BITS)
+    np.copyto(out, tent_sum_int(white, k) * (c_tent * 2.0**-WHITE_BITS), casting="same_kind")
+    out += c_own * (white[e : e + h, e : e + w].astype(np.float32) * unit)
+    return out
 
 
 def tent_sum_numpy(white: np.ndarray, k: int) -> np.ndarray:
@@ -152,11 +214,9 @@ def correlated_noise(white: np.ndarray, k: int, out: np.ndarray) -> np.ndarray:
         )
     x = tent_sum(white, k)
     own = white[e : e + h, e : e + w]
-    a, b = PIXEL_SHARE, np.sqrt(1 - PIXEL_SHARE**2)
-    # The pixel's own deviate is also the tent's centre (weight k²): their covariance adds to the variance.
-    norm = np.sqrt(1 + 2 * a * b * k * k / tent_norm(k))
-    np.multiply(x, b / (tent_norm(k) * norm), out=out, casting="same_kind")
-    out += np.float32(a / norm) * own
+    c_tent, c_own = noise_scales(k)
+    np.multiply(x, c_tent, out=out, casting="same_kind")
+    out += c_own * own
     return out
 
 
@@ -185,9 +245,8 @@ def window_keep(
     n = box_sum(valid, k)
     s1 = box_sum(d, k)
     s2 = box_sum(d * d, k)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        m = s1 / n
-        var = s2 / n - m * m
-        mixed = var > (mixed_ratio * m) ** 2
-        minority = mixed & ((m - disp.astype(np.float64)) ** 2 > var)
+    # The tests on m = s1 / n and var = s2 / n − m², times n² (no division): n² var = n s2 − s1².
+    nv = n * s2 - s1 * s1
+    mixed = nv > (mixed_ratio * s1) ** 2
+    minority = mixed & ((s1 - n * disp.astype(np.float64)) ** 2 > nv)
     return has & (n >= min_count) & ~minority

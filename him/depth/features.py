@@ -36,6 +36,7 @@ than :data:`him.depth.curvature.MAX_DISC_RADIUS_PX` pixels (a hand nearer than a
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass, field
 from typing import Literal, NamedTuple
@@ -161,9 +162,14 @@ def _check_alignment(alignment: object) -> str:
     return alignment
 
 
+@functools.lru_cache(maxsize=1)
+def _default_params() -> KinectFeatureParams:
+    return KinectFeatureParams()  # frozen: one instance serves every call
+
+
 def _params(params: object) -> KinectFeatureParams:
     if params is None:
-        return KinectFeatureParams()
+        return _default_params()
     if not isinstance(params, KinectFeatureParams):
         raise InvalidInputError(f"params must be a KinectFeatureParams or None, got {type(params).__name__}")
     return params

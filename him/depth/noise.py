@@ -37,18 +37,21 @@ Input policy: float depth only (an integer array is most likely millimetres alre
 values ≤ 0 and, when ``far`` is given, values ≥ ``far·(1 − 1e-3)`` (MuJoCo's far plane) are *no hit*.
 
 Speed: Gaussian deviates are drawn by inverse-CDF lookup of 16-bit uniform draws (variance scaled to
-exactly 1, tails truncated at ±4.3σ), and lateral offsets from a 16-bit table of the rounded 2-D
+exactly 1, tails truncated at ±4.3σ, values whole multiples of ``2^-21`` so that the noise field is
+summed exactly: :mod:`him.depth.disparity`), and lateral offsets from a 16-bit table of the rounded 2-D
 Gaussian; both take their bits from ``rng.bit_generator``, several times faster than
 ``rng.standard_normal``. The arithmetic runs in float32 over bands of rows small enough to stay in
 cache. :class:`KinectDepthSimulator` keeps its buffers between frames (one instance per thread).
 
-Backends: with numba installed the model runs as compiled passes over the image
-(:mod:`him.depth._kernels`: ~5 ms per 640 × 480 frame and ~1.3 ms per 208 × 208 crop on one core,
-against ~25 and ~3 ms for numpy), with the same noise field (one OpenCV filter) and the same arithmetic
-on the same random bits; it differs from the numpy path only in the last float32 bit of arccos, so a
-reading rarely moves to the neighbouring disparity level. ``backend="auto"`` (the default, or the
-environment variable ``HIM_DEPTH_BACKEND``) takes it when numba imports and the numpy path otherwise;
-``"numpy"`` and ``"numba"`` force one.
+Backends: with numba installed the model runs compiled (:mod:`him.depth._kernels`): the noise field, then
+one pass down the frame that quantises each row and applies the correlation window to the row whose
+window is complete (rings of a few rows, in cache): ~4.5 ms per 640 × 480 frame and ~0.7 ms per
+208 × 208 crop on one loaded core of the development machine, against ~30 and ~3.6 ms for numpy. It has
+the same noise field and the same arithmetic on the same random bits; it differs from the numpy path
+only in the last float32 bit of arccos, so a reading rarely moves to the neighbouring disparity level
+(none did in the test scenes). ``backend="auto"`` (the default, or the environment variable
+``HIM_DEPTH_BACKEND``) takes it when numba imports and the numpy path otherwise; ``"numpy"`` and
+``"numba"`` force one.
 
 Crops: pass the crop with ``intrinsics.cropped(origin, size)``. Within ``window_px // 2`` pixels of a
 crop's edge the window sees only the crop (pass a crop that much larger and cut it for exact edges);
@@ -70,7 +73,7 @@ from him._validation import check_positive
 from him.depth._checks import check_int
 from him.depth._kernels import BACKENDS, Backend, CompiledFrame, load_kernels, resolve_backend
 from him.depth.camera import MAX_IMAGE_SIZE_PX, CameraIntrinsics
-from him.depth.disparity import correlated_noise, in_image_counts, noise_margin, window_keep
+from him.depth.disparity import WHITE_BITS, correlated_noise_int, in_image_counts, noise_margin, window_keep
 from him.depth.incidence import IncidenceWorkspace
 from him.depth.kinect_v1 import KINECT_V1_PARAMS, KinectV1Params, depth_step, quantize_depth, sigma_z
 from him.depth.shadow import shadow_from_disparity
@@ -95,9 +98,10 @@ _N_LUT = 65536
 
 @lru_cache(maxsize=1)
 def _gauss_lut() -> np.ndarray:
+    """(65536,) int32 unit Gaussian deviates by inverse CDF, in units of ``2^-WHITE_BITS``."""
     g = ndtri((np.arange(_N_LUT) + 0.5) / _N_LUT)
     g /= np.sqrt(np.mean(g**2))
-    g = g.astype(np.float32)
+    g = np.rint(g * 2.0**WHITE_BITS).astype(np.int32)
     g.flags.writeable = False
     return g
 
@@ -182,7 +186,7 @@ class KinectDepthSimulator:
             )
             ws = IncidenceWorkspace(intrinsics, 1)
             right = params.projector_side == "right"
-            window = (params.window_px, self._white_shape, self._min_count, params.mixed_depth_ratio)
+            window = (params.window_px, self._white_shape, params.min_dot_fraction, params.mixed_depth_ratio)
             self._fast = CompiledFrame(
                 load_kernels(), ws, self._cols, consts, right, self._gauss, lateral, window
             )
@@ -267,7 +271,7 @@ class KinectDepthSimulator:
             np.logical_not(hit, out=hit)
             np.copyto(disp, 0, where=hit)
             white = np.take(self._gauss, bits[: self._n_white]).reshape(self._white_shape)
-            field = correlated_noise(white, p.window_px, self._field)
+            field = correlated_noise_int(white, p.window_px, self._field)
             for r0 in range(0, h, self._rows):
                 r1 = min(r0 + self._rows, h)
                 self._band(z, r0, r1, field[r0:r1], z_hi, interior[r0:r1])

@@ -30,6 +30,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from him.depth._segment_fast import ring_counts
 from him.depth.camera import CameraIntrinsics
 from him.depth.kinect_v1 import depth_step
 
@@ -82,7 +83,7 @@ def hand_like_reason(
     The arguments are not checked here: :class:`him.depth.segment.SegmentationParams` checks the
     thresholds, :func:`him.depth.segment.segment_hand` the images.
     """
-    area = int(hand.sum())
+    area = int(np.count_nonzero(hand))
     fill = area / hand.size
     if fill > max_fill_fraction:
         return (
@@ -98,16 +99,21 @@ def hand_like_reason(
             "intrinsics and the depth unit (uint16 millimetres or float metres)"
         )
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * RING_PX + 1, 2 * RING_PX + 1))
-    ring = cv2.dilate(hand.astype(np.uint8), kernel).astype(bool) & ~hand
-    if not ring.any():
-        return "no pixel around the hand mask: nothing sets it apart from its surroundings"
-    near_hand = cv2.dilate(np.where(hand, depth_m, 0).astype(np.float32), kernel)[ring]
-    z_ring = depth_m[ring]
     step = max(min_depth_step_m, 2.0 * float(depth_step(depth_hand_m, intrinsics.fx)))
-    background = (z_ring == 0) | (z_ring >= near_hand + step)
-    if skin is not None:
-        background |= ~skin[ring]
-    frac = float(background.mean())
+    counts = None
+    if hand.dtype == bool and depth_m.dtype == np.float32 and (skin is None or skin.dtype == bool):
+        counts = ring_counts(hand, depth_m, skin, kernel, step)
+    if counts is None:
+        ring = cv2.dilate(hand.astype(np.uint8), kernel).astype(bool) & ~hand
+        near_hand = cv2.dilate(np.where(hand, depth_m, 0).astype(np.float32), kernel)[ring]
+        z_ring = depth_m[ring]
+        background = (z_ring == 0) | (z_ring >= near_hand + step)
+        if skin is not None:
+            background |= ~skin[ring]
+        counts = int(ring.sum()), int(background.sum())
+    if counts[0] == 0:
+        return "no pixel around the hand mask: nothing sets it apart from its surroundings"
+    frac = counts[1] / counts[0]
     if frac < min_background_fraction:
         behind = f"lie {100 * step:.1f} cm or more behind it"
         what = f"{behind} or have no reading"

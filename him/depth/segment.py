@@ -36,11 +36,13 @@ The pipeline, in the paper's order:
    Pixels outside the frame count as not-hand, so the circle stays inside the crop.
 
 A frame that cannot be segmented gives ``valid=False`` and a ``reason``; nothing here raises on
-image content, only on malformed input.
+image content, only on malformed input. With numba the passes run compiled with the same results
+(:mod:`him.depth._segment_fast`; the palm radius is then the correctly rounded distance).
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -49,6 +51,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from him.depth import _segment_fast as _fast
 from him.depth._checks import check_int, check_real
 from him.depth.camera import CameraIntrinsics, check_intrinsics
 from him.depth.color import SKIN_CB_RANGE, SKIN_CR_RANGE, SKIN_MIN_CHROMA, check_range, skin_ycbcr
@@ -145,6 +148,11 @@ _INT_BOUNDS: dict[str, tuple[int, int]] = {
 """Inclusive (low, high) of the integer fields of :class:`SegmentationParams`."""
 
 
+@functools.lru_cache(maxsize=1)
+def _default_params() -> SegmentationParams:
+    return SegmentationParams()  # frozen: one instance serves every call
+
+
 class HandSegmentation(NamedTuple):
     """Result of :func:`segment_hand`.
 
@@ -238,10 +246,13 @@ def skin_mask(
     k = check_int(smoothing_px, "smoothing_px", 1, _MAX_SMOOTHING_PX)
     if k % 2 == 0:
         raise InvalidInputError(f"smoothing_px must be an odd integer in [1, {_MAX_SMOOTHING_PX}], got {k!r}")
-    m = skin_ycbcr(c, cr_range, cb_range, min_chroma).astype(np.uint8)
-    if k > 1 and m.size:
-        m = cv2.medianBlur(m * 255, k) > 127
-    return m.astype(bool)
+    lim = (*check_range(cr_range, "cr_range"), *check_range(cb_range, "cb_range"))
+    m255 = _fast.skin_u8(c, (*lim, check_real(min_chroma, "min_chroma", 0.0, 128.0) ** 2)) if c.size else None
+    if m255 is None:
+        m255 = skin_ycbcr(c, cr_range, cb_range, min_chroma).astype(np.uint8) * 255
+    if k > 1 and m255.size:
+        return cv2.medianBlur(m255, k) > 127
+    return m255 > 0
 
 
 def depth_mask(
@@ -262,22 +273,25 @@ def depth_mask(
     t = check_real(threshold_m, "threshold_m", 0, 10, lo_open=True)
     k = check_int(near_outliers_px, "near_outliers_px", 0, 10**9)
     valid = z > 0
+    w = None
     if within is not None:
         w = np.asarray(within)
         if w.shape != z.shape:
             raise InvalidInputError(f"within must have the depth's shape {z.shape}, got {w.shape}")
-        ref = valid & w.astype(bool)
-    else:
-        ref = valid
-    if not ref.any():
+        w = w if w.dtype == bool else w.astype(bool)
+    v = _fast.kth_smallest(z, w, k)
+    if v is None:
+        zr = z[valid if w is None else valid & w]
+        v = float(np.partition(zr, min(k, zr.size - 1))[min(k, zr.size - 1)]) if zr.size else -1.0
+    if v < 0:
         return np.zeros(z.shape, dtype=bool), 0.0
-    zr = z[ref]
-    k = min(k, zr.size - 1)
-    v_near = float(np.partition(zr, k)[k])
-    return valid & (z < v_near + t), v_near
+    return valid & (z < np.float32(v + t)), v
 
 
 def _largest_component(mask_u8: np.ndarray) -> np.ndarray:
+    fast = _fast.largest_component(mask_u8)
+    if fast is not None:
+        return fast[0]
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask_u8, connectivity=8)
     if n <= 1:
         return np.zeros(mask_u8.shape, dtype=bool)
@@ -325,7 +339,7 @@ def segment_hand(
     """
     if params is not None and not isinstance(params, SegmentationParams):
         raise InvalidInputError(f"params must be a SegmentationParams or None, got {type(params).__name__}")
-    p = SegmentationParams() if params is None else params
+    p = _default_params() if params is None else params
     check_intrinsics(intrinsics)
     z = as_depth_m(depth)
     shape = z.shape
@@ -358,7 +372,9 @@ def segment_hand(
     read = hand & (z > 0)  # closing may add pixels without a reading
     if not read.any():
         return _invalid(shape, "hand mask has no pixel with a depth reading", v_near)
-    z_hand = float(np.median(z[read]))
+    z_hand = _fast.median_depth(z, hand)
+    if z_hand is None:
+        z_hand = float(np.median(z[read]))
     reason = hand_like_reason(
         hand,
         z,
@@ -375,6 +391,10 @@ def segment_hand(
     hand_u8 = hand.astype(np.uint8)
     # At most the frame's size: a wider Gaussian is flat over the frame (and costs more).
     sigma_px = min(max(p.density_sigma_m * intrinsics.fx / z_hand, 0.5), float(max(shape)))
+    fast = _fast.density_start(hand, hand_u8, sigma_px, p.template_threshold)
+    if fast is not None:
+        r, c, d = fast
+        return HandSegmentation(hand, (float(c), float(r)), max(d - 0.5, 0.5), v_near, z_hand, True, "")
     density = cv2.GaussianBlur(hand_u8.astype(np.float32), (0, 0), sigma_px, borderType=cv2.BORDER_CONSTANT)
     m_max = float(density[hand].max())
     template = hand & (density >= p.template_threshold * m_max)

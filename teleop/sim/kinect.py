@@ -32,6 +32,7 @@ import math
 from collections import OrderedDict
 from typing import NamedTuple
 
+import cv2
 import mujoco
 import numpy as np
 import numpy.typing as npt
@@ -50,6 +51,8 @@ _NO_HIT_FRACTION = 1e-3
 """Depth within this fraction of the far clip plane is taken for the cleared buffer (no surface)."""
 _CROP_CACHE = 16
 """Sensor models of this many recent crop positions are kept (each holds its buffers)."""
+_CV_FLIP_TYPES = frozenset("BHhifd")
+"""Image types (``dtype.char``) that OpenCV flips (others, e.g. bool, are flipped by numpy)."""
 _SCENE_FLAGS_OFF = (
     mujoco.mjtRndFlag.mjRND_SHADOW,
     mujoco.mjtRndFlag.mjRND_REFLECTION,
@@ -72,6 +75,9 @@ def mirror_image(img: np.ndarray) -> np.ndarray:
     a = np.asarray(img)
     if a.ndim not in (2, 3):
         raise InvalidInputError(f"img must be an (H, W) or (H, W, C) image, got shape {a.shape}")
+    if a.dtype.char in _CV_FLIP_TYPES and a.size and (a.ndim == 2 or a.shape[2] <= 4):
+        out = cv2.flip(a, 1)  # the same copy, about ten times faster than numpy's for colour
+        return out if out.ndim == a.ndim else out[..., None]
     return np.ascontiguousarray(a[:, ::-1])
 
 
@@ -233,6 +239,8 @@ class KinectCamera:
             raise InvalidInputError(f"rng seed must be a non-negative int, got {rng}")
         self._simulator = KinectDepthSimulator(intrinsics, noise) if noise is not None else None
         self._crop_simulators: OrderedDict[tuple[int, int, int, int], KinectDepthSimulator] = OrderedDict()
+        self._crop_cameras: OrderedDict[tuple[int, int, int, int], CameraIntrinsics] = OrderedDict()
+        self._palm_site: int | None = None
         self.rng = np.random.default_rng(rng)
         self.far_m = float(model.vis.map.zfar * model.stat.extent)
         """The far clip plane in metres; MuJoCo's depth reads this where no surface is hit."""
@@ -305,16 +313,30 @@ class KinectCamera:
             raise HimError("the KinectCamera is closed; create a new one to render")
         return self._renderer
 
-    def _render_ideal(self, data: mujoco.MjData, rgb: bool) -> tuple[np.ndarray | None, np.ndarray]:
+    def _render_ideal(
+        self, data: mujoco.MjData, rgb: bool, rows: slice = slice(None), cols: slice = slice(None)
+    ) -> tuple[np.ndarray | None, np.ndarray]:
+        """Colour (or None) and metric depth; the depth is NaN where no surface is hit within ``rows``
+        and ``cols`` (the part that will be used), the far plane elsewhere."""
         r = self.renderer
         data = as_mj_data(data, self.model)
         r.update_scene(data, self.camera_id, self.scene_option)
         r.enable_depth_rendering()
         depth = r.render()
         r.disable_depth_rendering()
-        depth[depth >= self.far_m * (1 - _NO_HIT_FRACTION)] = np.nan
+        part = depth[rows, cols]
+        np.copyto(part, np.float32(np.nan), where=part >= self.far_m * (1 - _NO_HIT_FRACTION))
         colour = r.render() if rgb else None
         return colour, depth
+
+    def _cropped(self, origin: tuple[int, int], shape: tuple[int, int]) -> CameraIntrinsics:
+        """``self.intrinsics.cropped(origin, shape)``, the last few kept (the hand moves little)."""
+        key = (*origin, *shape)
+        k = self._crop_cameras.pop(key, None) or self.intrinsics.cropped(origin, shape)
+        self._crop_cameras[key] = k
+        while len(self._crop_cameras) > 4 * _CROP_CACHE:
+            self._crop_cameras.popitem(last=False)
+        return k
 
     def _sense(self, depth_ideal: np.ndarray, intrinsics: CameraIntrinsics) -> np.ndarray:
         """The sensor model on an ideal depth image (NaN = no hit) of camera ``intrinsics``."""
@@ -373,7 +395,9 @@ class KinectCamera:
         data = as_mj_data(data, self.model)
         size = check_count(size, "crop size")
         if center_world is None:
-            site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "palm_center")
+            if self._palm_site is None:
+                self._palm_site = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, "palm_center")
+            site = self._palm_site
             if site < 0:
                 raise InvalidInputError("the model has no site 'palm_center'; pass center_world")
             center = np.array(data.site_xpos[site])
@@ -386,26 +410,30 @@ class KinectCamera:
         u, v = self.project(center, data)
         if not (np.isfinite(u) and np.isfinite(v)):
             raise InvalidInputError(f"center_world {center.tolist()} is behind the camera")
-        colour, depth = self._render_ideal(data, rgb)
+        # The crop's rows and columns (as crop_around cuts them) and the sensor model's margin.
+        h, w = self.intrinsics.shape
+        m = self.noise.window_px // 2 if self.noise is not None else 0
+        r0, c0 = math.floor(v + 0.5) - size // 2, math.floor(u + 0.5) - size // 2
+        rows = slice(max(r0 - m, 0), max(min(r0 + size + m, h), 0))
+        cols = slice(max(c0 - m, 0), max(min(c0 + size + m, w), 0))
+        colour, depth = self._render_ideal(data, rgb, rows, cols)
         depth_crop, origin = crop_around(depth, (u, v), size, fill=np.nan)
         rgb_crop = crop_around(colour, (u, v), size)[0] if colour is not None else None
         # The sensor model sees the part of the crop inside the image, with a margin for its correlation
         # window so that the crop's edges read as in the full frame; outside the image it reads nothing.
         r0, c0 = origin
-        h, w = self.intrinsics.shape
         rs, re, cs, ce = max(r0, 0), min(r0 + size, h), max(c0, 0), min(c0 + size, w)
         depth_mm = np.zeros((size, size), np.uint16)
         if re - rs >= 2 and ce - cs >= 2:
-            m = self.noise.window_px // 2 if self.noise is not None else 0
             ms, me, ns, ne = max(rs - m, 0), min(re + m, h), max(cs - m, 0), min(ce + m, w)
-            inside = self.intrinsics.cropped((ms, ns), (me - ms, ne - ns))
+            inside = self._cropped((ms, ns), (me - ms, ne - ns))
             sensed = self._sense(depth[ms:me, ns:ne], inside)
             depth_mm[rs - r0 : re - r0, cs - c0 : ce - c0] = sensed[rs - ms : re - ms, cs - ns : ce - ns]
         if self.mirror:
             depth_crop, depth_mm = mirror_image(depth_crop), mirror_image(depth_mm)
             rgb_crop = None if rgb_crop is None else mirror_image(rgb_crop)
             origin, u = (r0, w - c0 - size), w - 1 - u
-        k = self.intrinsics.cropped(origin, (size, size))
+        k = self._cropped(origin, (size, size))
         return KinectCrop(rgb_crop, depth_crop, depth_mm, origin, (float(u), float(v)), k)
 
     def render_segmentation(self, data: mujoco.MjData) -> np.ndarray:

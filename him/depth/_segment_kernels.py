@@ -1,0 +1,393 @@
+"""Compiled passes of the hand segmentation (:mod:`him.depth.segment`), with numba.
+
+Each kernel gives the bits of the numpy and OpenCV code it replaces, and :mod:`him.depth._segment_fast`
+checks that on probe images of each frame size before using it (where a platform's BLAS or OpenCV
+rounds otherwise, the numpy path runs):
+
+* :func:`skin_u8`: Eq. 16 as numpy's ``rgb @ M.T + offset`` evaluates it (a fused multiply-add chain
+  per component, as the BLAS kernel does), then the skin test, as 0/255 for the median filter.
+* :func:`kth_smallest`: an order statistic of the selected pixels (``np.partition``), and
+  :func:`median_of` with ``np.median``'s float32 mean of the two middle values.
+* :func:`largest_component`: 8-connected labelling in raster order (a component is numbered by its
+  first pixel, as ``cv2.connectedComponentsWithStats`` numbers them) and the largest one, ties to the
+  first.
+* :func:`ring_background`: the count of the ring around the mask and of the background in it
+  (:func:`him.depth.plausibility.hand_like_reason`), in one pass over OpenCV's two dilations.
+* :func:`gaussian_density`: ``cv2.GaussianBlur`` of the binary mask with a float32 kernel of at
+  least 7 taps and zero borders, on the mask's rows and columns only. OpenCV's separable filter adds
+  the row taps in order (for 0/1 pixels a sum of taps, read from a table of running sums when the
+  window holds one run of the mask) and the column taps as symmetric pairs with a fused multiply-add
+  on its vector lanes, and without one on the last ``W mod lanes`` columns.
+* :func:`palm_start` and :func:`palm_circle`: the template pixel nearest the mask's centroid, then
+  the hill climb on the exact Euclidean distance to the nearest non-hand pixel, evaluated only where
+  the climb looks (``cv2.distanceTransform(DIST_L2, DIST_MASK_PRECISE)`` over the frame is exact,
+  ``sqrt`` of an integer squared distance in float32).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from him.depth._numba import fma32, fma64
+
+__all__ = [
+    "gaussian_density",
+    "kth_smallest",
+    "largest_component",
+    "median_of",
+    "palm_circle",
+    "palm_start",
+    "ring_background",
+    "skin_u8",
+    "ycbcr_values",
+]
+
+
+def ycbcr_values(rgb: np.ndarray, m: np.ndarray, off: np.ndarray, out: np.ndarray) -> None:
+    """(H, W, 3) uint8 → (H, W, 3) float64 (Y, Cb, Cr) of Eq. 16, as ``rgb @ m.T + off``."""
+    h, w = rgb.shape[:2]
+    for y in range(h):
+        for x in range(w):
+            a0, a1, a2 = np.float64(rgb[y, x, 0]), np.float64(rgb[y, x, 1]), np.float64(rgb[y, x, 2])
+            for c in range(3):
+                out[y, x, c] = fma64(a2, m[c, 2], fma64(a1, m[c, 1], a0 * m[c, 0])) + off[c]
+
+
+def skin_u8(rgb: np.ndarray, m: np.ndarray, off: np.ndarray, lim: np.ndarray, out: np.ndarray) -> None:
+    """255 where the pixel is skin (Cr and Cb in range, chroma² at least ``lim[4]``), else 0.
+
+    Args:
+        rgb: (H, W, 3) uint8.
+        m, off: the (3, 3) matrix and (3,) offset of Eq. 16.
+        lim: (5,) float64: Cr low, Cr high, Cb low, Cb high, smallest squared chroma.
+        out: (H, W) uint8, filled.
+    """
+    h, w = out.shape
+    for y in range(h):
+        for x in range(w):
+            a0, a1, a2 = np.float64(rgb[y, x, 0]), np.float64(rgb[y, x, 1]), np.float64(rgb[y, x, 2])
+            cb = fma64(a2, m[1, 2], fma64(a1, m[1, 1], a0 * m[1, 0])) + off[1]
+            cr = fma64(a2, m[2, 2], fma64(a1, m[2, 1], a0 * m[2, 0])) + off[2]
+            d1, d2 = cb - 128.0, cr - 128.0
+            ok = cr >= lim[0] and cr <= lim[1] and cb >= lim[2] and cb <= lim[3]
+            ok = ok and d1 * d1 + d2 * d2 >= lim[4]
+            out[y, x] = 255 if ok else 0
+
+
+def kth_smallest(z: np.ndarray, sel: np.ndarray, use_sel: bool, k: int, buf: np.ndarray) -> np.float32:
+    """The ``min(k, n − 1)``-th smallest (from 0) of the ``n`` pixels of ``z`` with ``z > 0`` (and ``sel``
+    when ``use_sel``); −1 when there is none. ``buf``: (H·W,) float32 scratch.
+
+    For ``k < 64`` the ``k + 1`` smallest are kept sorted while scanning (one comparison for most
+    pixels); otherwise ``np.partition``. Either gives the order statistic, the same value.
+    """
+    h, w = z.shape
+    n = 0
+    if k < 64:
+        top = k + 1
+        for y in range(h):
+            for x in range(w):
+                v = z[y, x]
+                if v > 0 and (not use_sel or sel[y, x]):
+                    if n < top:
+                        i = n
+                        n += 1
+                    elif v < buf[top - 1]:
+                        i = top - 1
+                    else:
+                        continue
+                    while i > 0 and buf[i - 1] > v:
+                        buf[i] = buf[i - 1]
+                        i -= 1
+                    buf[i] = v
+        if n == 0:
+            return np.float32(-1.0)
+        return buf[min(k, n - 1)]
+    for y in range(h):
+        for x in range(w):
+            if z[y, x] > 0 and (not use_sel or sel[y, x]):
+                buf[n] = z[y, x]
+                n += 1
+    if n == 0:
+        return np.float32(-1.0)
+    k = min(k, n - 1)
+    return np.partition(buf[:n], k)[k]
+
+
+def median_of(z: np.ndarray, mask: np.ndarray, buf: np.ndarray) -> np.float32:
+    """``np.median(z[mask & (z > 0)])`` for float32 ``z`` (−1 when empty); ``buf``: (H·W,) scratch."""
+    h, w = z.shape
+    n = 0
+    for y in range(h):
+        for x in range(w):
+            if mask[y, x] and z[y, x] > 0:
+                buf[n] = z[y, x]
+                n += 1
+    if n == 0:
+        return np.float32(-1.0)
+    part = np.partition(buf[:n], n // 2)
+    hi = part[n // 2]
+    if n % 2:
+        return hi
+    lo = part[0]
+    for i in range(1, n // 2):
+        lo = max(lo, part[i])
+    return np.float32(lo + hi) / np.float32(2.0)
+
+
+def largest_component(m: np.ndarray, labels: np.ndarray, parent: np.ndarray, out: np.ndarray) -> int:
+    """The largest 8-connected component of ``m`` (nonzero pixels) into ``out`` (bool); its area.
+
+    Ties go to the component whose first pixel comes first in raster order. ``labels``: (H, W) int32
+    scratch; ``parent``: (H·W + 1,) int32 scratch.
+    """
+    h, w = m.shape
+    nxt = 1
+    for y in range(h):
+        for x in range(w):
+            if not m[y, x]:
+                labels[y, x] = 0
+                continue
+            best = 0
+            for dy, dx in ((-1, -1), (-1, 0), (-1, 1), (0, -1)):
+                yy, xx = y + dy, x + dx
+                if 0 <= yy and 0 <= xx < w and labels[yy, xx]:
+                    r = labels[yy, xx]
+                    while parent[r] != r:
+                        r = parent[r]
+                    if best == 0:
+                        best = r
+                    elif r != best:  # merge under the smaller (older) label
+                        if r < best:
+                            parent[best] = r
+                            best = r
+                        else:
+                            parent[r] = best
+            if best == 0:
+                parent[nxt] = nxt
+                best = nxt
+                nxt += 1
+            labels[y, x] = best
+    area = np.zeros(nxt, np.int64)
+    for y in range(h):
+        for x in range(w):
+            r = labels[y, x]
+            if r:
+                while parent[r] != r:
+                    r = parent[r]
+                labels[y, x] = r
+                area[r] += 1
+    top = 0
+    for r in range(1, nxt):
+        if area[r] > area[top]:
+            top = r
+    for y in range(h):
+        for x in range(w):
+            out[y, x] = top != 0 and labels[y, x] == top
+    return area[top] if top else 0
+
+
+def ring_background(
+    ring: np.ndarray,
+    hand: np.ndarray,
+    near: np.ndarray,
+    z: np.ndarray,
+    skin: np.ndarray,
+    use_skin: bool,
+    step: np.float32,
+) -> tuple[int, int]:
+    """Pixels of the ring (``ring`` nonzero and not ``hand``) and the background among them: no reading,
+    at least ``step`` behind ``near`` (float32 sum), or (with ``use_skin``) not skin."""
+    h, w = z.shape
+    n_ring = 0
+    n_bg = 0
+    for y in range(h):
+        for x in range(w):
+            if ring[y, x] and not hand[y, x]:
+                n_ring += 1
+                zz = z[y, x]
+                if zz == 0 or zz >= near[y, x] + step or (use_skin and not skin[y, x]):
+                    n_bg += 1
+    return n_ring, n_bg
+
+
+def gaussian_density(
+    hand: np.ndarray,
+    k: np.ndarray,
+    vec_end: int,
+    box: np.ndarray,
+    sums: np.ndarray,
+    rows: np.ndarray,
+    line: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``cv2.GaussianBlur(hand, ksize, σ, BORDER_CONSTANT)`` on the rows and columns of ``box``.
+
+    Args:
+        hand: (H, W) uint8 binary mask.
+        k: (K,) float32 Gaussian kernel, K odd and at least 7.
+        vec_end: columns below it get OpenCV's vector arithmetic (fused multiply-add), the rest its
+            scalar tail.
+        box: (4,) int64 ``y0, y1, x0, x1`` (inclusive): where the density is needed.
+        sums: (K, K) float32 scratch for the running sums of the taps (upper triangle filled here).
+        rows: (H + K − 1, W) float32 scratch, the row pass (K // 2 zero rows above and below).
+        line: (W + K − 1,) float32 scratch, zero at both ends: a mask row with K // 2 zeros each side.
+        out: (H, W) float32, the density inside ``box`` (not written elsewhere).
+    """
+    h, w = hand.shape
+    ks = k.size
+    r = ks // 2
+    y0, y1, x0, x1 = box[0], box[1], box[2], box[3]
+    for i0 in range(ks):
+        s = np.float32(0.0)
+        for i1 in range(i0, ks):
+            s += k[i1]
+            sums[i0, i1] = s
+    for y in range(max(y0 - r, 0), min(y1 + r, h - 1) + 1):
+        dst = rows[y + r]
+        # The row's runs: with one, each window reads its running sum from the table.
+        n_runs = 0
+        a = -1
+        b = -1
+        for x in range(w):
+            line[x + r] = np.float32(1.0) if hand[y, x] else np.float32(0.0)
+            if hand[y, x]:
+                if x == 0 or not hand[y, x - 1]:
+                    n_runs += 1
+                    a = x
+                b = x
+        if n_runs <= 1:
+            for x in range(x0, x1 + 1):
+                i0 = max(a - x + r, 0)
+                i1 = min(b - x + r, ks - 1)
+                dst[x] = sums[i0, i1] if n_runs == 1 and i0 <= i1 else np.float32(0.0)
+        else:  # the taps in order: adding f·0 = 0 leaves a sum unchanged
+            d = dst[x0 : x1 + 1]
+            for x in range(d.size):
+                d[x] = 0.0
+            for i in range(ks):
+                f = k[i]
+                src = line[x0 + i : x1 + 1 + i]
+                for x in range(d.size):
+                    d[x] = d[x] + f * src[x]
+    for y in range(y0 - r, y0):
+        if y < 0:
+            for x in range(x0, x1 + 1):
+                rows[y + r, x] = 0.0
+    for y in range(y1 + 1, y1 + r + 1):
+        if y >= h:
+            for x in range(x0, x1 + 1):
+                rows[y + r, x] = 0.0
+    xa = max(min(x1 + 1, vec_end), x0)
+    xb = max(x0, vec_end)
+    c0 = k[r]
+    for y in range(y0, y1 + 1):
+        o = out[y, x0 : x1 + 1]  # views from 0: the compiler vectorises loops over them
+        c = rows[y + r, x0 : x1 + 1]
+        for x in range(o.size):
+            o[x] = c0 * c[x]
+        ov, ot = out[y, x0:xa], out[y, xb : x1 + 1]
+        for i in range(1, r + 1):
+            f = k[r + i]
+            lo, hi = rows[y + r - i, x0:xa], rows[y + r + i, x0:xa]
+            for x in range(ov.size):
+                ov[x] = fma32(hi[x] + lo[x], f, ov[x])
+            lo, hi = rows[y + r - i, xb : x1 + 1], rows[y + r + i, xb : x1 + 1]
+            for x in range(ot.size):
+                ot[x] = ot[x] + f * (hi[x] + lo[x])
+
+
+def palm_start(hand: np.ndarray, density: np.ndarray, ratio: float) -> tuple[int, int]:
+    """The template pixel (hand with ``density >= float32(ratio · max)``) nearest the hand's centroid,
+    ``(row, col)``, ties to the first in raster order; (−1, −1) for an empty hand."""
+    h, w = hand.shape
+    n = 0
+    sy = 0
+    sx = 0
+    top = np.float32(-np.inf)
+    for y in range(h):
+        for x in range(w):
+            if hand[y, x]:
+                n += 1
+                sy += y
+                sx += x
+                top = max(top, density[y, x])
+    if n == 0:
+        return -1, -1
+    cy, cx = np.float64(sy) / n, np.float64(sx) / n
+    thr = np.float32(ratio * np.float64(top))
+    best = np.inf
+    br, bc = -1, -1
+    for y in range(h):
+        for x in range(w):
+            if hand[y, x] and density[y, x] >= thr:
+                dy, dx = np.float64(y) - cy, np.float64(x) - cx
+                d = dy * dy + dx * dx
+                if d < best:
+                    best, br, bc = d, y, x
+    return br, bc
+
+
+def _edt(hand: np.ndarray, gap: np.ndarray, y: int, x: int) -> np.float32:
+    """Exact distance from ``(y, x)`` to the nearest non-hand pixel, the frame's outside included."""
+    h = hand.shape[0]
+    if not hand[y, x]:
+        return np.float32(0.0)
+    best = gap[y, x] * gap[y, x]
+    for d in range(1, h + 1):
+        if d * d >= best:
+            break
+        if y - d < 0 or y + d >= h:
+            best = min(best, d * d)
+            break
+        for yy in (y - d, y + d):
+            g = gap[yy, x]
+            best = min(best, g * g + d * d)
+    return np.float32(np.sqrt(np.float64(best)))
+
+
+def palm_circle(
+    hand: np.ndarray, gap: np.ndarray, dist: np.ndarray, r: int, c: int, step: int
+) -> tuple[int, int, np.float32]:
+    """The hill climb of ``segment._hill_climb`` from ``(r, c)`` on the exact distance transform.
+
+    Args:
+        hand: (H, W) uint8 binary mask.
+        gap: (H, W) int64 scratch: per row, each pixel's distance to the nearest non-hand pixel of its
+            row (the frame's outside included).
+        dist: (H, W) float32 scratch: the distances evaluated (NaN: not yet).
+        r, c: the start pixel; step: half-size of the window.
+
+    Returns:
+        ``(row, col, distance)`` of the local maximum reached.
+    """
+    h, w = hand.shape
+    for y in range(h):
+        run = 0
+        for x in range(w):
+            run = run + 1 if hand[y, x] else 0
+            gap[y, x] = run
+        run = 0
+        for x in range(w - 1, -1, -1):
+            run = run + 1 if hand[y, x] else 0
+            gap[y, x] = min(gap[y, x], run)
+            dist[y, x] = np.nan
+    for _ in range(h + w):
+        r0, c0 = max(r - step, 0), max(c - step, 0)
+        r1, c1 = min(r + step, h - 1), min(c + step, w - 1)
+        br, bc = r0, c0
+        bv = np.float32(-1.0)
+        for y in range(r0, r1 + 1):
+            for x in range(c0, c1 + 1):
+                if np.isnan(dist[y, x]):
+                    dist[y, x] = _edt(hand, gap, y, x)
+                if dist[y, x] > bv:
+                    bv, br, bc = dist[y, x], y, x
+        if np.isnan(dist[r, c]):
+            dist[r, c] = _edt(hand, gap, r, c)
+        if bv <= dist[r, c]:
+            break
+        r, c = br, bc
+    if np.isnan(dist[r, c]):
+        dist[r, c] = _edt(hand, gap, r, c)
+    return r, c, dist[r, c]

@@ -3,14 +3,19 @@
 Usage: ``python benchmarks/bench_envs.py [--quick] [--only speed,stability] [--episodes N] [--hand robot]``
 
 (a) ``speed``: for ``him/HandPrimitive-v0`` and ``him/HIMTeleop-v0`` (random actions, no rendering;
-    HIMTeleop's ten tasks built before the clock starts, and again in each vector worker's first steps):
+    HIMTeleop's ten tasks built before the clock starts, and again in each vector worker's first steps;
+    one untimed step in ten first, so that compiled kernels and first tasks are not timed):
     env steps/s of one env, and of ``gymnasium.vector.SyncVectorEnv`` and ``AsyncVectorEnv`` with 2
-    workers (total steps/s over both); beside it, in the same run, the cost of the bare
-    ``mujoco.mj_step`` calls of one env step (the same number of physics steps on a copy of the env's
-    current state, timed every 10th step) and the overhead ratio env step / bare physics (target ≤
-    1.5×). For HIMTeleop the step's time is split into the simulated subject (IK and sEMG synthesis of
-    the stream), the expert (IK and grip targets), the task's step (physics and its checks) and the
-    rest of the env.
+    workers (total steps/s over both; for HandPrimitive also with one motion at the nominal size, as
+    autoresets otherwise build a task for each new motion and size, 0.3–0.7 s each); beside it, in
+    the same run, the cost of the bare ``mujoco.mj_step`` calls of one env step (the same number of
+    physics steps on a copy of the env's state after the step, timed after every step) and the
+    overhead ratio env step / bare physics (target ≤ 1.5×): of the total times, and the median of the
+    steps' ratios (which other processes on the machine disturb less). A second pass, timed method by
+    method, splits a step's time: for HIMTeleop into the simulated subject (IK and sEMG synthesis of
+    the stream), the expert (IK and grip targets; its IK's share beside it), the task's step (physics
+    and its checks) and the rest of the env; for HandPrimitive into the task's step and the rest; and
+    the time of ``gym.make``'s wrappers around the env's own step.
 (b) ``stability``: ``--episodes`` random-action episodes per env (default 1000; ``--quick`` 10):
     episodes with a non-finite observation or reward, a MuJoCo warning (any kind, counted on the
     task's data after every step), a :class:`~him.errors.SimulationError`, or the object more than
@@ -56,22 +61,31 @@ def _task(env: gym.Env):
 
 
 class Timers:
-    """Cumulative wall time of a few methods, patched on their classes."""
+    """Cumulative wall time of a few methods, patched on their classes, counted while :attr:`on`."""
 
     def __init__(self) -> None:
         self.total: dict[str, float] = defaultdict(float)
+        self.on = False
+        self._running: set[str] = set()
         self._undo: list[tuple[type, str, object]] = []
 
-    def wrap(self, cls: type, name: str, label: str) -> None:
-        original = getattr(cls, name)
-        total = self.total
+    def wrap(self, cls: type, name: str, label: str, within: str | None = None) -> None:
+        """Time ``cls.name`` as ``label`` (only in calls made from the method timed as ``within``)."""
+        original = getattr(cls, name, None)
+        if original is None:  # a method of another version of the code
+            return
+        total, running = self.total, self._running
 
         def timed(*a, **kw):
+            if not self.on or (within is not None and within not in running):
+                return original(*a, **kw)
+            running.add(label)
             t = time.perf_counter()
             try:
                 return original(*a, **kw)
             finally:
                 total[label] += time.perf_counter() - t
+                running.discard(label)
 
         self._undo.append((cls, name, original))
         setattr(cls, name, timed)
@@ -89,66 +103,103 @@ def _kwargs(env_id: str, hand: str, short: bool) -> dict:
     return kw
 
 
-def speed(env_id: str, hand: str, steps: int) -> None:
-    env = gym.make(env_id, **_kwargs(env_id, hand, False))
-    timers = Timers()
-    from teleop.generate.live import SimulatedSubject
-    from teleop.manip import GripExpert, ManipulationTask
+def _timed_steps(env: gym.Env, steps: int, timers: Timers | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Per step: the env's step time and the bare physics of one env step on a copy of its state, s.
 
+    ``timers`` count during the steps only (not during the resets between episodes).
+    """
+    scratch: dict[int, mujoco.MjData] = {}
+    t_env, t_phys = np.zeros(steps), np.full(steps, np.nan)
+    for i in range(steps):
+        a = env.action_space.sample()
+        if timers is not None:
+            timers.on = True
+        t = time.perf_counter()
+        _, _, term, trunc, _ = env.step(a)
+        t_env[i] = time.perf_counter() - t
+        if timers is not None:
+            timers.on = False
+        task, k = _task(env)
+        if task is not None:
+            d = scratch.get(id(task.model)) or mujoco.MjData(task.model)
+            scratch[id(task.model)] = d
+            mujoco.mj_copyData(d, task.model, task.data)
+            t = time.perf_counter()
+            mujoco.mj_step(task.model, d, k)
+            t_phys[i] = time.perf_counter() - t
+        if term or trunc:
+            env.reset()
+    return t_env, t_phys
+
+
+def _make(env_id: str, hand: str, steps: int) -> gym.Env:
+    """The env made by id, its tasks built and a tenth of ``steps`` stepped (untimed)."""
+    env = gym.make(env_id, **_kwargs(env_id, hand, False))
     ex = getattr(env.unwrapped, "executor", None)
     if ex is not None:  # build every motion's task first: construction is not a step's cost
         for m in env.unwrapped.motions:
             ex.task(m)
-    timers.wrap(SimulatedSubject, "read", "subject")
-    timers.wrap(GripExpert, "act", "expert")
-    timers.wrap(ManipulationTask, "step", "task step")
     env.reset(seed=0)
     env.action_space.seed(0)
-    physics, n_phys = 0.0, 0
-    scratch: dict[int, mujoco.MjData] = {}
-    t_env = 0.0
-    for i in range(steps):
-        a = env.action_space.sample()
-        t = time.perf_counter()
-        _, _, term, trunc, _ = env.step(a)
-        t_env += time.perf_counter() - t
-        if term or trunc:
+    for _ in range(max(steps // 10, 10)):
+        if any(env.step(env.action_space.sample())[2:4]):
             env.reset()
-        if i % 10 == 0:
-            task, k = _task(env)
-            if task is not None:
-                d = scratch.get(id(task.model)) or mujoco.MjData(task.model)
-                scratch[id(task.model)] = d
-                mujoco.mj_copyData(d, task.model, task.data)
-                t = time.perf_counter()
-                mujoco.mj_step(task.model, d, k)
-                physics += time.perf_counter() - t
-                n_phys += 1
-    timers.restore()
-    env.close()
-    per = t_env / steps
-    phys = physics / max(n_phys, 1)
+    return env
+
+
+def speed(env_id: str, hand: str, steps: int) -> None:
+    from teleop.generate.live import SimulatedSubject
+    from teleop.manip import GripExpert, ManipulationTask
+    from teleop.sim.ik import FingertipIK
+
+    env = _make(env_id, hand, steps)
+    t_env, t_phys = _timed_steps(env, steps)
+    per = t_env.mean()
     print(f"  {env_id}: single {1 / per:7.0f} steps/s ({1000 * per:.2f} ms/step)", end="")
-    if n_phys:
-        print(f"; bare mj_step of one step {1000 * phys:.2f} ms -> overhead {per / phys:.2f}x")
+    ok = np.isfinite(t_phys)
+    if ok.any():
+        phys = t_phys[ok].mean()
+        median = float(np.median(t_env[ok] / t_phys[ok]))
+        print(f"; bare mj_step of one step {1000 * phys:.2f} ms -> overhead {per / phys:.2f}x", end="")
+        print(f" (median of the steps' {median:.2f}x)")
     else:
         print("; (no task exposed: physics not timed)")
-    if timers.total:
-        parts = ", ".join(f"{k} {1000 * v / steps:.2f}" for k, v in sorted(timers.total.items()))
-        rest = per - sum(timers.total.values()) / steps
-        print(f"    per step, ms: {parts}, rest of the env {1000 * rest:.2f}")
-    for name, cls in (("sync", gym.vector.SyncVectorEnv), ("async", gym.vector.AsyncVectorEnv)):
-        fns = [lambda: gym.make(env_id, **_kwargs(env_id, hand, False)) for _ in range(2)]
-        venv = cls(fns)
-        venv.reset(seed=0)
-        venv.action_space.seed(0)
-        n = max(steps // 2, 10)
-        t = time.perf_counter()
-        for _ in range(n):
-            venv.step(venv.action_space.sample())
-        dt = time.perf_counter() - t
-        venv.close()
-        print(f"    {name} x2: {2 * n / dt:7.0f} steps/s in total")
+    # the split, and gym.make's wrappers (the step's time outside the env's own step), in a second pass
+    timers = Timers()
+    timers.wrap(type(env.unwrapped), "step", "env")
+    timers.wrap(SimulatedSubject, "read", "subject")
+    timers.wrap(GripExpert, "act", "expert")
+    timers.wrap(FingertipIK, "step", "expert's IK", within="expert")
+    timers.wrap(ManipulationTask, "step", "task step")
+    timers.wrap(ManipulationTask, "step_normalised", "task step")
+    n = max(steps // 2, 10)
+    wrapped, _ = _timed_steps(env, n, timers)
+    timers.restore()
+    env.close()
+    total = {k: v / n for k, v in timers.total.items()}
+    inner = total.pop("env")
+    rest = inner - sum(v for k, v in total.items() if k != "expert's IK")
+    parts = "".join(f"{k} {1000 * v:.3f}, " for k, v in total.items())
+    print(f"    per step, ms: {parts}rest of the env {1000 * rest:.3f}", end="")
+    print(f"; gym.make's wrappers {1e6 * (wrapped.mean() - inner):.1f} µs")
+    runs = [("", {})]
+    if env_id == "him/HandPrimitive-v0":  # without the tasks that autoresets build for new motions and sizes
+        runs.append((", one motion and size", {"motion": "pinch", "hand_scale_range": (1.0, 1.0)}))
+    for label, extra in runs:
+        for name, cls in (("sync", gym.vector.SyncVectorEnv), ("async", gym.vector.AsyncVectorEnv)):
+            kw = {**_kwargs(env_id, hand, False), **extra}
+            venv = cls([lambda kw=kw: gym.make(env_id, **kw) for _ in range(2)])
+            venv.reset(seed=0)
+            venv.action_space.seed(0)
+            n = max(steps // 2, 10)
+            for _ in range(max(n // 10, 5)):  # first tasks and compiled kernels, untimed
+                venv.step(venv.action_space.sample())
+            t = time.perf_counter()
+            for _ in range(n):
+                venv.step(venv.action_space.sample())
+            dt = time.perf_counter() - t
+            venv.close()
+            print(f"    {name} x2{label}: {2 * n / dt:7.0f} steps/s in total")
 
 
 def _escaped(task) -> bool:

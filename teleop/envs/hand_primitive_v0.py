@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -14,6 +15,7 @@ from him.motions import MOTIONS, get_motion
 from teleop.envs.rendering import DEFAULT_HEIGHT, DEFAULT_WIDTH, TaskRenderer
 from teleop.hands.description import resolve_hand
 from teleop.manip import GripExpert, ManipulationTask
+from teleop.manip.kernels import kernels
 
 __all__ = ["CONTROL_HZ", "HAND_SCALE_STEP", "LOOKAHEAD", "HandPrimitiveEnv"]
 
@@ -41,12 +43,6 @@ def _scale(value: object, name: str) -> float:
     if v <= 0:
         raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}")
     return v
-
-
-def _quat_angle(q: np.ndarray, r: np.ndarray) -> float:
-    """Angle between two unit quaternions (w, x, y, z), rad, in [0, π]."""
-    d = abs(float(np.dot(q, r))) / max(float(np.linalg.norm(q) * np.linalg.norm(r)), 1e-12)
-    return 2.0 * float(np.arccos(min(1.0, d)))
 
 
 class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -204,8 +200,19 @@ class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
             self.obs_slices[name] = slice(start, start + n)
             start += n
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (start,), np.float32)
+        self._obs = np.zeros(start, np.float32)  # filled part by part, returned as a copy
+        sl = self.obs_slices
+        self._tips_at, self._pose_at, self._targets_at = (
+            sl["tips"].start,
+            sl["object_pose"].start,
+            sl["target_tips"].start,
+        )
+        self._lookahead = np.asarray(self.lookahead)
+        compiled = kernels()
+        self._normalised_ctrl, self._kernel_observe = compiled.normalised_ctrl, compiled.observe
         self.task: ManipulationTask = first
         self.expert: GripExpert | None = None
+        self._experts: dict[int, GripExpert] = {}
         self._renderers: dict[int, TaskRenderer] = {}
         self._done = True
         self._scale_now = 1.0
@@ -283,7 +290,9 @@ class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
         self._scale_now = round(min(max(scale, lo), hi), 6)
         self.task = self._get_task(motion, self._scale_now)
         self.task.reset(rng if self.randomize else None)
-        self.expert = GripExpert(self.task)
+        if id(self.task) not in self._experts:  # one per task: reset, it starts afresh
+            self._experts[id(self.task)] = GripExpert(self.task)
+        self.expert = self._experts[id(self.task)]
         self.expert.reset()
         # The demonstration on the tick grid, once per episode: observations and rewards look it up.
         t = self.task
@@ -291,18 +300,36 @@ class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
         self._tips_table = t.target_tips(ticks)
         self._object_table = t.target_object(ticks)
         active = np.asarray(t.demo.active, dtype=bool)  # the tips that perform the motion
-        self._performing = active if active.any() else np.ones(self.n_tips, dtype=bool)
+        self._performing = np.flatnonzero(active) if active.any() else np.arange(self.n_tips)
+        # The observed targets of every tick (k + lookahead), and the tick range, once per episode.
+        self._last_tick = len(ticks) - 1 - max(self.lookahead)
+        ahead = np.arange(self._last_tick + 1)[:, None] + self._lookahead
+        self._targets = np.concatenate(
+            [
+                self._tips_table[ahead].reshape(len(ahead), -1),
+                self._object_table[ahead].reshape(len(ahead), -1),
+            ],
+            axis=1,
+        )
+        self._half_span = (t.ctrl_high - t.ctrl_low) / 2.0
+        self._dt, self._end, self._duration, self._motion_name = (
+            t.control_dt, t.episode_s - 1e-9, t.duration, t.motion.name
+        )  # fmt: skip
+        self._task_state = t.state  # the observation's start: joint_pos … object_vel
+        self._obs[self.obs_slices["motion"]] = np.arange(len(MOTIONS)) == t.motion.id
         self._done = False
+        self._observe()
         return self._get_obs(), self._info(self._get_rew()[1])
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self._done:
             raise gym.error.ResetNeeded("the episode has ended; call reset() before step()")
-        ctrl = self._ctrl(action)
-        self.task.step(ctrl)
+        task = self.task
+        task.step_normalised(self._action(action))
+        self._observe()
         reward, terms = self._get_rew()
-        failure = self.task.failed()
-        terminated = failure is not None or self.task.t >= self.task.episode_s - 1e-9
+        failure = task.failed()
+        terminated = failure is not None or task.data.time >= self._end
         self._done = terminated
         info = self._info(terms, failure, final=terminated)
         return self._get_obs(), reward, terminated, False, info
@@ -340,53 +367,46 @@ class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
         span = np.where(t.ctrl_high > t.ctrl_low, t.ctrl_high - t.ctrl_low, 1.0)
         return np.clip(2.0 * (ctrl - t.ctrl_low) / span - 1.0, -1.0, 1.0).astype(np.float32)
 
-    def _ctrl(self, action: object) -> np.ndarray:
-        a = np.asarray(action)
+    def _action(self, action: object) -> np.ndarray:
+        """``action`` as an array of the action space's shape and a floating dtype, else the error."""
+        a = action if type(action) is np.ndarray else np.asarray(action)
         if a.shape != (self.n_act,):
             raise InvalidInputError(
                 f"action must have shape ({self.n_act},) (one normalised target per actuator), got {a.shape}"
             )
-        if not np.issubdtype(a.dtype, np.floating):
+        if a.dtype.kind != "f":
             raise InvalidInputError(f"action must be floating point (float32), got dtype {a.dtype}")
-        if not np.all(np.isfinite(a)):
-            i = int(np.flatnonzero(~np.isfinite(a))[0])
-            raise InvalidInputError(f"action[{i}] is {a[i]}; actions must be finite numbers in [-1, 1]")
-        t = self.task
-        u = (np.clip(a.astype(np.float64), -1.0, 1.0) + 1.0) / 2.0
-        return t.ctrl_low + u * (t.ctrl_high - t.ctrl_low)
+        return a
 
-    def _tick(self) -> int:
-        """The index of the current control tick in the episode's target tables."""
-        return min(round(self.task.t / self.task.control_dt), len(self._tips_table) - 1 - max(self.lookahead))
+    def _ctrl(self, action: object) -> np.ndarray:
+        """The actuator targets (n_act,) rad of ``action`` (as :meth:`ManipulationTask.step_normalised`)."""
+        a = self._action(action)
+        if a.dtype != np.float32 or not a.flags.c_contiguous:
+            a = np.ascontiguousarray(a, dtype=np.float64)  # exact from any float dtype
+        u = np.empty(self.n_act)  # low + (clip(a, -1, 1) + 1) / 2 · (high - low)
+        i = self._normalised_ctrl(a, self.task.ctrl_low, self._half_span, u)
+        if i >= 0:
+            raise InvalidInputError(f"action[{i}] is {a[i]}; actions must be finite numbers in [-1, 1]")
+        return u
+
+    def _observe(self) -> None:
+        """The observation and the tracking errors of the task's current state, for :meth:`_get_obs`
+        and :meth:`_get_rew` (once per state: after the reset and every step)."""
+        t = self.task.data.time
+        k = min(round(t / self._dt), self._last_tick)  # the tick in the target tables
+        self._errors_now = self._kernel_observe(
+            self._task_state, self._targets, k, self._targets_at, min(max(t / self._duration, 0.0), 1.0),
+            self._obs, self._tips_at, self._pose_at, self._performing, self._tips_table, self._object_table,
+        )  # fmt: skip
 
     def _get_obs(self) -> np.ndarray:
-        t = self.task
-        ahead = self._tick() + np.asarray(self.lookahead)
-        one_hot = np.zeros(len(MOTIONS))
-        one_hot[t.motion.id] = 1.0
-        parts = [
-            t.joint_pos(),
-            t.joint_vel(),
-            t.tips_palm().ravel(),
-            t.object_pose(),
-            t.object_velocity(),
-            self._tips_table[ahead].ravel(),
-            self._object_table[ahead].ravel(),
-            one_hot,
-            [t.phase()],
-        ]
-        return np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts]).astype(np.float32)
+        return self._obs.copy()
 
     def _get_rew(self) -> tuple[float, dict[str, float]]:
-        t, k = self.task, self._tick()
-        err = np.linalg.norm(t.tips_palm() - self._tips_table[k], axis=1)
-        e_tip = float(err[self._performing].mean())
-        pose, target = t.object_pose(), self._object_table[k]
-        e_pos = float(np.linalg.norm(pose[:3] - target[:3]))
-        e_rot = _quat_angle(pose[3:], target[3:])
-        r_tip = float(np.exp(-((e_tip / self.tip_scale_m) ** 2)))
-        r_obj = 0.5 * float(np.exp(-((e_pos / self.object_scale_m) ** 2))) + 0.5 * float(
-            np.exp(-((e_rot / self.object_scale_rad) ** 2))
+        e_tip, e_pos, e_rot = self._errors_now
+        r_tip = math.exp(-((e_tip / self.tip_scale_m) ** 2))
+        r_obj = 0.5 * math.exp(-((e_pos / self.object_scale_m) ** 2)) + 0.5 * math.exp(
+            -((e_rot / self.object_scale_rad) ** 2)
         )
         reward = self.tip_weight * r_tip + self.object_weight * r_obj
         terms = {
@@ -409,7 +429,7 @@ class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
             "progress": float(report.progress) if report else 0.0,
             "failure": failure if failure is not None else (report.failure if report else None),
             "object_metrics": dict(report.metrics) if report else {},
-            "motion": self.task.motion.name,
-            "phase": float(self.task.phase()),
+            "motion": self._motion_name,
+            "phase": self.task.phase(),
             "hand_scale": self._scale_now,
         }

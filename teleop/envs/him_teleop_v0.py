@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -40,6 +39,11 @@ def _count(value: object, name: str, lo: int, hi: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or not lo <= value <= hi:
         raise InvalidInputError(f"{name} must be an integer in {lo}–{hi}, got {value!r}")
     return int(value)
+
+
+def _copy_report(report: dict[str, Any]) -> dict[str, Any]:
+    """A copy of an executor's report (flat, but for its ``metrics`` dict of floats), or ``{}``."""
+    return {**report, "metrics": dict(report["metrics"])} if report else {}
 
 
 def _motion_ids(motions: object, name: str) -> tuple[int, ...]:
@@ -401,8 +405,8 @@ class HIMTeleopEnv(gym.Env):
             "executed": ex.executed,
             "phase": ex.phase,
             "failure": ex.failure(),
-            "completed": copy.deepcopy(completed),
-            "object": copy.deepcopy(ex.last_report),
+            "completed": _copy_report(completed),
+            "object": _copy_report(ex.last_report),
             "reward_terms": terms,
             "transferred": len(self._transferred),
             "n_motions": len(self.episode_motions),

@@ -20,9 +20,7 @@ Randomisation in :meth:`ManipulationTask.reset` (``rng`` given; none without it)
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import mujoco
 import numpy as np
@@ -34,7 +32,7 @@ from him.motions import Motion, get_motion
 from teleop.hands.description import HandDescription, resolve_hand
 from teleop.hands.sim_hand import VIEW_CAMERA
 from teleop.manip.actuation import tune_servos
-from teleop.manip.contact import apply_options, release_due
+from teleop.manip.contact import apply_options
 from teleop.manip.demo import Demonstration
 from teleop.manip.objects import (
     FIXTURE_LOCK,
@@ -51,7 +49,8 @@ from teleop.manip.outcome import Outcome
 from teleop.manip.pads import Pad, add_pad_sites, find_pads
 from teleop.manip.reach import REACH_TOL, GripSetup
 from teleop.manip.scene import SceneHand, check_scale
-from teleop.sim.physics import check_timestep, limited_joints, step_checked
+from teleop.manip.tick import Tick
+from teleop.sim.physics import check_timestep, limited_joints
 from teleop.sim.validation import as_float_array
 
 __all__ = ["ANGLE_NOISE", "JOINT_NOISE", "POS_NOISE", "REACH_TOL", "ManipulationTask"]
@@ -69,7 +68,7 @@ def _check_motion(motion: object) -> Motion:
     return get_motion(int(motion) if isinstance(motion, np.integer) else motion)
 
 
-class ManipulationTask(GripSetup, Outcome):
+class ManipulationTask(GripSetup, Tick, Outcome):
     """One motion performed on its physical object by one hand, at a fixed physics and control rate.
 
     Args:
@@ -161,7 +160,6 @@ class ManipulationTask(GripSetup, Outcome):
     # -- construction ------------------------------------------------------------------------------
     def _layout(self) -> None:
         m, h = self.model, self.hand
-        self._version, self._cache_version, self._cache = 0, -1, {}
         self.n_joints = len(self.ik_hand.joint_names)
         self._nq, self._nv = self.ik_hand.model.nq, self.ik_hand.model.nv
         self._qadr = h.qpos_adr[: self.n_joints]
@@ -190,6 +188,7 @@ class ManipulationTask(GripSetup, Outcome):
         self._demo_t = t
         self._demo_pose = self.demo.object(t)
         self._demo_value = joint_values(self.object_plan, self._demo_pose, self.demo)
+        self._views()
 
     # -- episode -----------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator | None = None) -> None:
@@ -233,66 +232,23 @@ class ManipulationTask(GripSetup, Outcome):
         if self._lock >= 0:
             m.eq_data[self._lock, 0] = d.qpos[self._obj_qadr]
         mujoco.mj_forward(m, d)
-        self._version += 1
-        self._hist_t: list[float] = []
-        self._hist_pos: list[np.ndarray] = []
-        self._hist_val: list[float] = []
-        self._failure: str | None = None
-        self._max_pen = 0.0
-        self._record()
+        self._n_hist, self._failure = 0, None
+        self._extremes[:] = 0.0
+        self._refresh(record=True)
 
     @property
     def t(self) -> float:
         """Seconds since the last reset."""
         return float(self.data.time)
 
-    def step(self, ctrl: npt.ArrayLike) -> None:
-        """Advance one control tick with actuator targets ``ctrl`` (n_act,) rad, clipped to the ranges.
-
-        A free object's start weld and a locked object's fixture lock are let go from the grasp time
-        once the grip is established (:mod:`teleop.manip.objects`, :func:`~teleop.manip.contact.release_due`).
-
-        Raises:
-            InvalidInputError: ``ctrl`` of the wrong shape or not finite (the message names the actuator).
-            SimulationError: the physics became unstable (:func:`teleop.sim.physics.step_checked`).
-        """
-        a = as_float_array(ctrl, "ctrl")
-        if a.shape != (self.n_act,):
-            raise InvalidInputError(
-                f"ctrl must have shape ({self.n_act},), one target per actuator; got {a.shape}"
-            )
-        bad = np.flatnonzero(~np.isfinite(a))
-        if bad.size:
-            raise InvalidInputError(
-                f"ctrl has {a[bad[0]]} for actuator {self.hand.actuators[bad[0]]!r}; must be finite"
-            )
-        self.data.ctrl[self._act] = np.clip(a, self.ctrl_low, self.ctrl_high)
-        held = self._holds.size and self.data.eq_active[self._holds].any()
-        if held and release_due(self.model, self.data, self._body, self.demo.t_grip):
-            self.data.eq_active[self._holds] = 0
-        step_checked(self.model, self.data, self.substeps, joints=self._limited)
-        self._version += 1
-        self._record()
-
-    def _record(self) -> None:
-        pose = self.object_pose()
-        self._hist_t.append(self.t)
-        self._hist_pos.append(pose[:3])
-        if self.object_plan.kind != "free":
-            self._hist_val.append(float(self.data.qpos[self._obj_qadr]))
-        if self.demo.t_grip <= self.t <= self.demo.t_release:
-            self._max_pen = max(self._max_pen, self._penetration())
-        if self._failure is None:
-            self._failure = self.failed()
-
     # -- observations ------------------------------------------------------------------------------
     def joint_pos(self) -> np.ndarray:
         """The hand's 1-dof joint positions, (n_joints,) rad (m for slides)."""
-        return self.data.qpos[self._qadr].copy()
+        return self.data.qpos[self._qpos_at].copy()
 
     def joint_vel(self) -> np.ndarray:
         """The hand's 1-dof joint velocities, (n_joints,) rad/s."""
-        return self.data.qvel[self._dadr].copy()
+        return self.data.qvel[self._qvel_at].copy()
 
     def tips_palm(self) -> np.ndarray:
         """Fingertip positions, (n_tips, 3) palm frame, m (order :attr:`tip_names`)."""
@@ -310,38 +266,13 @@ class ManipulationTask(GripSetup, Outcome):
         d = self.data
         return d.xpos[self._palm], d.xmat[self._palm].reshape(3, 3)
 
-    def _cached(self, name: str, compute: Callable[[], Any]) -> Any:
-        """``compute()`` once per state: the cache is cleared by every reset, step and hand-state change."""
-        if self._cache_version != self._version:
-            self._cache.clear()
-            self._cache_version = self._version
-        if name not in self._cache:
-            self._cache[name] = compute()
-        return self._cache[name]
-
     def object_pose(self) -> np.ndarray:
         """The object's body pose, (7,) palm frame: position m + quaternion (w, x, y, z)."""
-        return self._cached("pose", self._object_pose).copy()
-
-    def _object_pose(self) -> np.ndarray:
-        d = self.data
-        p, r = self._palm_frame()
-        out = np.empty(7)
-        out[:3] = (d.xpos[self._body] - p) @ r
-        inv = np.empty(4)
-        mujoco.mju_negQuat(inv, d.xquat[self._palm])
-        mujoco.mju_mulQuat(out[3:], inv, d.xquat[self._body])
-        return out
+        return self._pose.copy()
 
     def object_velocity(self) -> np.ndarray:
-        """The object's velocity at its body origin, (6,) palm frame: linear m/s, angular rad/s."""
-        return self._cached("velocity", self._object_velocity).copy()
-
-    def _object_velocity(self) -> np.ndarray:
-        v = np.empty(6)
-        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, self._body, v, 0)
-        _, r = self._palm_frame()
-        return np.concatenate([v[3:] @ r, v[:3] @ r])
+        """The object's velocity at its centre of mass, (6,) palm frame: linear m/s, angular rad/s."""
+        return self._object_vel.copy()
 
     def target_tips(self, t: npt.ArrayLike) -> np.ndarray:
         """The demonstrated (retargeted) fingertip path at times ``t`` (n,) s: (n, n_tips, 3) m."""
@@ -357,7 +288,7 @@ class ManipulationTask(GripSetup, Outcome):
 
     def phase(self) -> float:
         """``t / duration`` clipped to [0, 1]."""
-        return float(np.clip(self.t / self.duration, 0.0, 1.0))
+        return min(max(float(self.data.time) / self.duration, 0.0), 1.0)
 
     # -- hand state --------------------------------------------------------------------------------
     def hand_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -383,4 +314,4 @@ class ManipulationTask(GripSetup, Outcome):
         d.qpos[: self._nq], d.qvel[: self._nv] = parts[0], parts[1]
         d.ctrl[self._act] = np.clip(parts[2], self.ctrl_low, self.ctrl_high)
         mujoco.mj_forward(self.model, d)
-        self._version += 1
+        self._refresh()

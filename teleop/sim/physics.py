@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 from him._validation import check_positive
 from him.errors import InvalidInputError, SimulationError
@@ -20,6 +21,7 @@ __all__ = [
     "LIMIT_TOLERANCE",
     "TIMESTEP_RANGE",
     "check_ctrl_ranges",
+    "check_step",
     "check_timestep",
     "limited_joints",
     "step_checked",
@@ -105,10 +107,27 @@ def step_checked(
             than :data:`LIMIT_TOLERANCE` outside its range (the message names the joint).
     """
     count = check_count(n, "n (the number of steps)")
+    joints = limited_joints(model) if joints is None else joints
+    before = data.warning.number.copy()
+    mujoco.mj_step(model, data, count)
+    check_step(model, data, before, joints)
+
+
+def check_step(
+    model: mujoco.MjModel, data: mujoco.MjData, warnings_before: npt.ArrayLike, joints: np.ndarray
+) -> None:
+    """The check :func:`step_checked` makes after its steps, for a caller that steps by itself.
+
+    Args:
+        model, data: the MuJoCo model and its data, after the steps.
+        warnings_before: (n_warnings,) ``data.warning.number`` before the steps (a copy).
+        joints: ids of the limited 1-dof joints to check (:func:`limited_joints`).
+
+    Raises:
+        SimulationError: as :func:`step_checked`.
+    """
     m, d = model, data
-    joints = limited_joints(m) if joints is None else joints
-    before = d.warning.number[_BAD_IDS]
-    mujoco.mj_step(m, d, count)
+    before = np.asarray(warnings_before)[_BAD_IDS]
     after = d.warning.number[_BAD_IDS]
     hint = f"lower the time step (now {m.opt.timestep:g} s) or the actuator gains"
     for what, x, joint_of in (("qpos", d.qpos, m.jnt_qposadr), ("qvel", d.qvel, m.jnt_dofadr)):

@@ -1,5 +1,5 @@
-"""Classifier benchmark: ADAG prediction cost beside SVC.predict, accuracies of the six classifiers,
-and the node-order sensitivity of DAG and ADAG.
+"""Classifier benchmark: ADAG prediction cost beside SVC.predict, accuracies of the paper's six
+classifiers, the class-seeded FCM and LDA, and the node-order sensitivity of DAG and ADAG.
 
     python benchmarks/bench_classify.py [--quick]
 
@@ -57,10 +57,10 @@ def main() -> None:
 
     print("test accuracy:")
     fitted = {"ovo": svc, "dag": dag, "adag": adag}
-    for name in ("ovo", "dag", "adag", "ovr", "knn", "fcm"):
+    for name in ("ovo", "dag", "adag", "ovr", "knn", "fcm", "fcm_seeded", "lda"):
         params = {"random_state": 0} if name == "fcm" else {}
         model = fitted.get(name) or make_classifier(name, **params).fit(X_tr, y_tr)
-        print(f"  {name:5s} {model.score(X_te, y_te):.4f}")
+        print(f"  {name:10s} {model.score(X_te, y_te):.4f}")
 
     res = order_sensitivity(svc, X_te, y_te, n_orders=n_orders, random_state=0)
     print(f"node-order sensitivity over {n_orders} random orders (OvO {res.ovo_accuracy:.4f}):")

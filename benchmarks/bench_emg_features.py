@@ -1,13 +1,17 @@
 """Speed of sEMG feature extraction and segmentation (:mod:`him.emg.features`, :mod:`him.emg.segmentation`).
 
 Run ``python benchmarks/bench_emg_features.py [--quick]``. It prints, measured side by side in one run
-on 16 channels at 4 kHz (float64 µV):
+on 16 channels at 4 kHz:
 
-* ``segment_features`` (the six features) on many 3 s segments, beside one ``np.abs(x).sum()`` pass
-  over the same segments, the memory-bound floor of any feature; the ratio of the two (target ≤ 4×);
+* ``segment_features`` (the six features) on many 3 s segments stored as float64 µV, as float32 µV (as
+  the trials of :func:`him.recognition.trials_from_recording` hold them) and as int16 counts, each
+  beside one ``np.abs(x).sum()`` pass over the same arrays, the memory-bound floor of any feature; the
+  ratio of the two (target ≤ 3×; one compiled pass, :func:`him.emg.feature_sums.fused_totals`);
 * ``window_features`` (200 ms windows, 50 ms hop) on a long signal, in multiples of real time;
 * the median time of ``segment_features`` on one 16 ch × 200 ms window (target well under 1 ms);
-* ``segment`` on the long signal, in multiples of real time.
+* ``segment`` on the long (n, C) signal and :func:`him.emg.segmentation.segment_sum` on its channel
+  sum (:func:`him.emg.segmentation.sum_counts` of the int16 counts included), in multiples of real
+  time.
 
 Segments are drawn from a pool of distinct arrays larger than the CPU caches, so that both the
 features and the floor read from memory.
@@ -21,7 +25,7 @@ import time
 import numpy as np
 
 from him.emg.features import segment_features, window_features
-from him.emg.segmentation import segment
+from him.emg.segmentation import segment, segment_sum, sum_counts
 
 FS = 4000.0
 N_CHANNELS = 16
@@ -50,13 +54,21 @@ def main() -> None:
     long_s = 20.0 if args.quick else 120.0
 
     pool = _pool(rng, 16, 3.0)  # 16 × 1.5 MB: larger than the caches
-    floor = min(_time_cycle(lambda x: np.abs(x).sum(), pool, n_segments) for _ in range(3))
-    feats = min(_time_cycle(segment_features, pool, n_segments) for _ in range(3))
-    samples = n_segments * pool[0].size
     print(f"segment_features, {n_segments} segments of 3 s × {N_CHANNELS} ch at {FS:.0f} Hz:")
-    print(f"  six features       {feats:8.3f} s  ({samples / feats / 1e6:7.1f} M values/s)")
-    print(f"  np.abs(x).sum()    {floor:8.3f} s  ({samples / floor / 1e6:7.1f} M values/s)")
-    print(f"  ratio              {feats / floor:8.2f} ×  (target ≤ 4 ×)")
+    for name, arrays in (
+        ("float64 µV", pool),
+        ("float32 µV", [a.astype(np.float32) for a in pool]),
+        ("int16 counts", [np.round(a).astype(np.int16) for a in pool]),
+    ):
+        floor = feats = np.inf
+        for _ in range(3):  # interleaved, best of three each
+            floor = min(floor, _time_cycle(lambda x: np.abs(x).sum(), arrays, n_segments))
+            feats = min(feats, _time_cycle(segment_features, arrays, n_segments))
+        samples = n_segments * arrays[0].size
+        print(
+            f"  {name:<13} six features {feats:7.3f} s ({samples / feats / 1e6:6.1f} M values/s)   "
+            f"np.abs(x).sum() {floor:7.3f} s   ratio {feats / floor:5.2f} ×  (target ≤ 3 ×)"
+        )
 
     x = rng.normal(0.0, 30.0, (int(long_s * FS), N_CHANNELS))
     t0 = time.perf_counter()
@@ -76,12 +88,21 @@ def main() -> None:
     print(f"segment_features on one {N_CHANNELS} ch × 200 ms window: median {np.median(times) * 1e6:.0f} µs")
 
     x[int(2 * FS) : int(4 * FS)] *= 10.0  # one burst, so that the segmenter has work to do
+    counts = np.round(x).astype(np.int16)
     t0 = time.perf_counter()
-    segs = segment(x, FS, threshold_uV=200.0)
+    segs = segment(counts, FS, threshold_uV=200.0)
     t_seg = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    fast = segment_sum(sum_counts(counts), FS, N_CHANNELS, threshold_uV=200.0)
+    t_sum = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    np.abs(counts).sum()
+    t_floor = time.perf_counter() - t0
     print(
-        f"segment, {long_s:.0f} s signal: {len(segs)} segment(s) in {t_seg:.3f} s "
-        f"({long_s / t_seg:.0f} × real time)"
+        f"segment, {long_s:.0f} s of int16 counts: {len(segs)} segment(s) in {t_seg:.3f} s "
+        f"({long_s / t_seg:.0f} × real time); sum_counts + segment_sum {t_sum:.3f} s "
+        f"({long_s / t_sum:.0f} × real time, {t_sum / t_floor:.1f} × np.abs(x).sum()), "
+        f"same segments: {fast == segs}"
     )
 
 

@@ -7,12 +7,22 @@
    standardised; 7 gesture classes, rest windows excluded.
 2. Per-window recognition latency: ``Recognizer.predict_window`` on 16 ch × 200 ms at 4 kHz (800
    samples), ADAG with ten classes; median over repeated calls (target ≤ 1 ms).
-3. The paper's workload: 1000 trials of 16-channel sEMG at 4 kHz (10 recordings × 100 trials of 2 s
-   with 5 s rest) and 2000 200 × 200 colour + depth crops: segmentation, features and ADAG prediction,
-   beside the paper's 19.6 s (MATLAB on an i7-4790: another machine). Synthetic stand-in signals
-   (noise with per-motion channel amplitudes; drawn hands): the timing depends on sizes, not content.
+3. The paper's workload, on the ``paper`` preset's data set as ``him generate --preset paper`` writes it
+   (10 subjects × 100 trials with 5 s rest, 16 channels at 4 kHz, 2 colour + depth crops per trial):
+   read from ``--dataset`` (default ``/tmp/paper``), and generated there once by the simulator when it
+   is absent (about 8 minutes on two cores; later runs reuse it; ``--quick`` uses its first subject,
+   or generates one subject into ``<dataset>_quick``). Each stage is timed as
+   ``him experiment`` times it: the segmentation of every recording (:func:`segment_recording`), the
+   sEMG features of every trial (:func:`emg_trial_features`), the Kinect features of every trial in
+   blocks of 50 (:func:`kinect_trial_features`) and the ADAG prediction of the hybrid features; beside
+   each sEMG stage its memory floor, one ``np.abs(x).sum()`` pass over its input as stored (the int16
+   recording; the float32 trials, and the int16 samples they were cut from), measured in the same run
+   and interleaved with it (best of three each), printed as a ratio. Targets: the whole workload
+   ≤ 4 s, each sEMG stage ≤ 3× its floor, Kinect features ≤ 1 ms per crop. The paper's 19.6 s were
+   MATLAB on an i7-4790, another machine.
 
-Run: ``python benchmarks/bench_recognition.py`` (``--quick``: one participant, 1/10 of the workload).
+Run: ``python benchmarks/bench_recognition.py [--dataset DIR]`` (``--quick``: one participant, one
+subject of the workload).
 """
 
 from __future__ import annotations
@@ -21,16 +31,13 @@ import argparse
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 
 from him.classify import ADAGClassifier, make_ovo
-from him.data import MYO_CLASS_NAMES, load_myo_recording
-from him.depth.camera import CameraIntrinsics
-from him.emg.segmentation import segment
+from him.data import MYO_CLASS_NAMES, is_dataset, load_myo_recording, open_dataset
 from him.recognition.features import (
     TrialData,
     emg_trial_features,
@@ -39,6 +46,7 @@ from him.recognition.features import (
     window_matrix,
 )
 from him.recognition.recognizer import Recognizer
+from him.recognition.trials import segment_recording
 
 MYO = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "real" / "myo_readings_wrist"
 PARTICIPANTS = ("12345", "45612", "21547", "78945", "54321")
@@ -99,69 +107,81 @@ def window_latency(n_calls: int = 2000) -> float:
     return float(np.median(times))
 
 
-def _hand(motion: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    m = np.zeros((200, 200), np.uint8)
-    cv2.ellipse(m, (100, 120), (34, 40), 0, 0, 360, 1, -1)
-    for f in range(1 + motion % 5):
-        u0 = 68 + 18 * f + int(rng.integers(-2, 3))
-        cv2.rectangle(m, (u0, 25 + 5 * (motion // 5)), (u0 + 9, 95), 1, -1)
-    depth = np.where(m > 0, 700, 1100).astype(np.uint16)
-    rgb = np.empty((200, 200, 3), np.uint8)
-    rgb[:] = (110, 120, 140)
-    rgb[m > 0] = (224, 172, 150)
-    return depth, rgb
+def _dataset(path: Path, quick: bool) -> Path:
+    """The paper preset's data set at ``path``, generated there by the simulator if absent (with
+    ``quick``, one subject of it, at ``<path>_quick`` so that a full run never finds a short one)."""
+    if is_dataset(path):
+        return path
+    from teleop.generate.dataset import generate_dataset
+    from teleop.generate.protocol import get_preset
+
+    preset = get_preset("paper")
+    if quick:
+        preset, path = preset.replace(n_subjects=1), path.with_name(path.name + "_quick")
+        if is_dataset(path):
+            return path
+    print(f"  generating the {preset.n_subjects}-subject paper preset into {path} (once; reused later)")
+    generate_dataset(preset, path, n_jobs=-1, progress=True)
+    return path
 
 
-def paper_workload(subjects: int = 10) -> dict[str, float]:
-    """Seconds for segmentation, features and ADAG prediction of ``subjects`` × 100 trials."""
-    fs, channels, trial_s, rest_s = 4000.0, 16, 2.0, 5.0
-    rng = np.random.default_rng(1)
-    patterns = rng.uniform(20, 120, (10, channels))
-    cam = CameraIntrinsics(200, 200, 580.0, 580.0, 99.5, 99.5)
-    seg_s = emg_s = kin_s = 0.0
-    trials, labels = [], []
-    n_t, n_r = int(trial_s * fs), int(rest_s * fs)
-    for s in range(subjects):
-        x = (rng.standard_normal((100 * (n_t + n_r) + n_r, channels)) * 3).astype(np.float32)
-        for i in range(100):
-            a = n_r + i * (n_t + n_r)
-            x[a : a + n_t] *= patterns[i % 10] / 3
+def _best(fn, repeats: int = 3) -> tuple[float, object]:
+    """Best time of ``repeats`` calls of ``fn``, s, and its last result."""
+    best, out = np.inf, None
+    for _ in range(repeats):
         t0 = time.perf_counter()
-        segs = segment(x, fs)
-        seg_s += time.perf_counter() - t0
-        for i in range(100):
-            a = n_r + i * (n_t + n_r)
-            frames = [_hand(i % 10, rng) for _ in range(2)]
-            trials.append(
-                TrialData(
-                    x[a : a + n_t].copy(),
-                    fs,
-                    np.stack([f[0] for f in frames]),
-                    np.stack([f[1] for f in frames]),
-                    cam,
-                )
-            )
-            labels.append(i % 10)
-        del x
-        print(f"  subject {s}: {len(segs)} segments of 100 trials")
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def _floor(arrays: list[np.ndarray]) -> float:
+    return float(sum(np.abs(a).sum() for a in arrays))
+
+
+def paper_workload(dataset: Path, subjects: int | None = None) -> dict[str, float]:
+    """Seconds of each stage of the experiment's workload and of the memory floors beside them."""
+    ds = open_dataset(dataset)
+    n = len(ds) if subjects is None else min(subjects, len(ds))
+    t = dict.fromkeys(("segmentation", "segmentation_floor", "emg", "emg_floor32", "emg_floor16"), 0.0)
+    t.update(kinect=0.0, prediction=0.0, crops=0.0, trials=0.0)
+    trials, labels, cut = [], [], []
+    for i in range(n):
+        rec = ds.read(i, load_frames=True)
+        t["segmentation"] += _best(lambda rec=rec: segment_recording(rec))[0]
+        t["segmentation_floor"] += _best(lambda rec=rec: _floor([rec.emg]))[0]
+        ts = trials_from_recording(rec)
+        trials += ts.trials
+        labels += ts.labels.tolist()
+        cut += [rec.emg[a:b] for a, b in zip(rec.trials["start"], rec.trials["stop"], strict=True)]
+        print(
+            f"  subject {rec.subject_id}: {rec.n_samples} samples x {rec.n_channels} ch, "
+            f"{len(ts.trials)} trials"
+        )
+    emg_s, F_emg = _best(lambda: emg_trial_features(trials))
+    t["emg"] = emg_s
+    t["emg_floor32"] = _best(lambda: _floor([x.emg_uV for x in trials]))[0]
+    t["emg_floor16"] = _best(lambda: _floor(cut))[0]
     t0 = time.perf_counter()
-    F_emg = emg_trial_features(trials)
-    emg_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    F_kin = kinect_trial_features(trials)
-    kin_s = time.perf_counter() - t0
+    F_kin = np.vstack([kinect_trial_features(trials[i : i + 50]) for i in range(0, len(trials), 50)])
+    t["kinect"] = time.perf_counter() - t0
+    t["crops"] = float(sum(x.n_frames for x in trials))
+    t["trials"] = float(len(trials))
     X = StandardScaler().fit_transform(np.hstack([F_emg, F_kin]))
-    y = np.array(labels)
-    model = ADAGClassifier().fit(X, y)
-    t0 = time.perf_counter()
-    model.predict(X)
-    pred_s = time.perf_counter() - t0
-    return {"segmentation": seg_s, "emg_features": emg_s, "kinect_features": kin_s, "prediction": pred_s}
+    model = ADAGClassifier().fit(X, np.array(labels))
+    t["prediction"] = _best(lambda: model.predict(X))[0]
+    return t
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="one participant, 1/10 of the workload")
+    parser.add_argument("--quick", action="store_true", help="one participant, one subject of the workload")
+    parser.add_argument(
+        "--dataset",
+        type=Path,
+        default=Path("/tmp/paper"),
+        help="the paper preset's data set (generated there once if absent; default /tmp/paper)",
+    )
     args = parser.parse_args()
 
     if MYO.is_dir():
@@ -184,15 +204,28 @@ def main() -> None:
     med = window_latency(300 if args.quick else 2000)
     print(f"\npredict_window, 16 ch x 200 ms at 4 kHz, ADAG 10 classes: median {1e3 * med:.3f} ms (<= 1 ms)")
 
-    subjects = 1 if args.quick else 10
-    print(f"\npaper workload: {subjects * 100} trials of 16 ch sEMG + {subjects * 200} colour+depth crops")
-    t = paper_workload(subjects)
-    total = sum(t.values())
-    for k, v in t.items():
-        print(f"  {k:<16} {v:7.2f} s")
+    print(f"\npaper workload ({args.dataset}):")
+    t = paper_workload(_dataset(args.dataset, args.quick), 1 if args.quick else None)
+    total = t["segmentation"] + t["emg"] + t["kinect"] + t["prediction"]
+    seg_r, emg_r = t["segmentation"] / t["segmentation_floor"], t["emg"] / t["emg_floor32"]
+    print(f"  {int(t['trials'])} trials, {int(t['crops'])} colour + depth crops")
     print(
-        f"  {'total':<16} {total:7.2f} s   (paper: 19.6 s for 1000 trials, MATLAB 2018b on an i7-4790, "
-        "another machine)"
+        f"  segmentation     {t['segmentation']:7.3f} s   floor {t['segmentation_floor']:.3f} s "
+        f"(np.abs(emg).sum() of the int16 recordings): {seg_r:.2f} x (target <= 3 x)"
+    )
+    print(
+        f"  sEMG features    {t['emg']:7.3f} s   floor {t['emg_floor32']:.3f} s (float32 trials as stored): "
+        f"{emg_r:.2f} x (target <= 3 x); {t['emg'] / t['emg_floor16']:.2f} x the int16 samples they were "
+        f"cut from ({t['emg_floor16']:.3f} s)"
+    )
+    print(
+        f"  Kinect features  {t['kinect']:7.3f} s   {1e3 * t['kinect'] / max(t['crops'], 1):.2f} ms per crop "
+        "(target <= 1 ms)"
+    )
+    print(f"  ADAG prediction  {t['prediction']:7.3f} s")
+    print(
+        f"  {'total':<16} {total:7.3f} s   (target <= 4 s; paper: 19.6 s for 1000 trials, MATLAB 2018b on "
+        "an i7-4790, another machine)"
     )
 
 

@@ -1,6 +1,21 @@
 """Segmentation (Eq. 12–15) against ground truth, on the synthetic ``paper`` preset and the real Myo data.
 
-Run ``python benchmarks/bench_segmentation.py [--dataset /tmp/paper] [--myo-root DIR] [--quick]``.
+Run ``python benchmarks/bench_segmentation.py [--dataset /tmp/paper] [--myo-root DIR] [--quick]
+[--only real|defaults]``.
+
+(c) The library defaults before and after (``--only real``: the Myo part of it alone; ``--only
+defaults``: (c) alone). *Before* is the default path of the earlier releases: the recording's channels
+high-passed at 20 Hz one by one, then :func:`him.emg.segmentation.segment` with Eq. 12 on the first 3 s
+clipped to the paper's 30–100 µV per channel (·√C). *After* is :func:`him.recognition.trials.
+segment_recording` with its defaults: the channel sum high-passed, Eq. 12 on the rest-labelled samples
+(the median over 3 s windows), the µV clip for sEMG in µV and the rest clip for counts
+(:mod:`him.emg.calibration`); Eq. 12 from the rest unclipped is shown between them. On every shared Myo
+recording (``right_hand/*.npz`` and ``left_hand/*.npz``, all 51; raw counts, cue-based labels) the
+figures are those of :func:`him.emg.segmentation_eval.evaluate_cued_segmentation`: detection of the
+gesture blocks (matched one to one, overlap ≥ 0.5 s, blocks extended 0.5 s past their cue for the
+reaction time) and the share of rest under false segments (targets ≥ 90 % and ≤ 3 %), pooled over the
+recordings, with the share of rest outside the blocks under any segment beside them. On the synthetic
+data set (µV) the two paths must give the same segments: the figures of (a) unchanged.
 
 Data: (a) needs a synthetic data set (``--dataset``; by default ``/tmp/paper``, made by ``him generate
 --preset paper --out /tmp/paper``) and (b) the real Myo recordings (``--myo-root``; by default
@@ -48,8 +63,14 @@ from tqdm import tqdm
 from him.data import MYO_ROOT, is_dataset, list_myo_recordings, load_myo_recording, open_dataset
 from him.emg.filters import filter_emg
 from him.emg.segmentation import calibrate_threshold, segment
-from him.emg.segmentation_eval import SegmentationScore, evaluate_segmentation, ground_truth_from_labels
+from him.emg.segmentation_eval import (
+    SegmentationScore,
+    evaluate_cued_segmentation,
+    evaluate_segmentation,
+    ground_truth_from_labels,
+)
 from him.errors import HimError
+from him.recognition.trials import segment_recording
 
 TARGET_DETECTION = 0.98
 TARGET_ONSET_S = 0.050
@@ -285,6 +306,71 @@ def myo(root: Path | None, quick: bool) -> None:
         )
 
 
+TARGET_CUED_DETECTION = 0.90
+TARGET_CUED_FALSE_REST = 0.03
+
+
+def _old_default(rec) -> list:
+    """The earlier default path: every channel high-passed, Eq. 12 on the first 3 s, the µV clip."""
+    return segment(filter_emg(rec.emg_uV(), rec.fs, (20.0, None), notch_hz=None), rec.fs)
+
+
+_PATHS = {
+    "before (per-channel high-pass, first 3 s, µV clip)": _old_default,
+    "Eq. 12 from the rest labels, unclipped": lambda rec: segment_recording(rec, clip_uV=None),
+    "after (library defaults: segment_recording)": segment_recording,
+}
+
+
+def real_defaults(root: Path | None, quick: bool) -> None:
+    try:
+        files = list_myo_recordings(root)
+    except HimError as exc:
+        if root is not None:  # a folder given explicitly that is not one
+            raise
+        print(f"\n(c) library defaults on real data skipped: no real Myo data ({exc}); pass --myo-root DIR")
+        return
+    files = files[:6] if quick else files
+    pooled = {name: np.zeros(6) for name in _PATHS}
+    print(f"\n(c) library defaults on the shared Myo recordings: {len(files)} files (right and left hand)")
+    print(f"  {'recording':<16}" + "".join(f" | det / false-in-rest  {i}" for i in range(len(_PATHS))))
+    for f in tqdm(files, desc="Myo recordings", leave=False):
+        rec = load_myo_recording(f.path)
+        cells = []
+        for name, path in _PATHS.items():
+            c = evaluate_cued_segmentation(path(rec), rec.emg_label, rec.fs)
+            busy = c.busy_rest_fraction * c.rest_samples
+            pooled[name] += (c.n_detected, c.n_blocks, c.false_rest_samples, c.rest_samples, busy, c.n_merged)
+            cells.append(f"{c.n_detected:3d}/{c.n_blocks} {100 * c.false_rest_fraction:5.2f} %")
+        tqdm.write(f"  {f.hand[0]} {f.path.stem:<14}" + "".join(f" | {cell:>18}     " for cell in cells))
+    for i, (name, p) in enumerate(pooled.items()):
+        det, false = p[0] / p[1], p[2] / p[3]
+        ok = det >= TARGET_CUED_DETECTION and false <= TARGET_CUED_FALSE_REST
+        print(
+            f"  [{i}] {name:<52} detection {100 * det:5.1f} %  false in rest {100 * false:5.2f} %  "
+            f"rest under any segment {100 * p[4] / p[3]:5.2f} %  merged {int(p[5])}"
+            + ("   → PASS ≥ 90 % / ≤ 3 %" if ok else "   → MISS ≥ 90 % / ≤ 3 %")
+        )
+
+
+def synthetic_defaults(dataset: Path, quick: bool) -> None:
+    ds = open_dataset(dataset)
+    n = min(len(ds), 2) if quick else len(ds)
+    same, scores = 0, {"before": [], "after": []}
+    for i in tqdm(range(n), desc="subjects", leave=False):
+        rec = ds.read(i, load_frames=False)
+        before, after = _old_default(rec), segment_recording(rec)
+        same += before == after
+        for key, segs in (("before", before), ("after", after)):
+            scores[key].append(
+                evaluate_segmentation(segs, rec.trials, rec.n_samples, rec.fs, labels=rec.emg_label)
+            )
+    print(f"\n(c) library defaults on the synthetic data set {dataset}: {n} subjects")
+    for key in scores:
+        print(_row(key, _pool(scores[key])))
+    print(f"  identical segments (start, stop, peak) before and after: {same} of {n} subjects")
+
+
 def _quick_dataset(tmp: Path) -> Path:
     """The ``mini`` preset (2 subjects × 10 motions × 2 repetitions), sEMG and depth only."""
     from teleop.generate.dataset import generate_dataset
@@ -344,11 +430,26 @@ def main() -> int:
     )
     parser.add_argument("--quick", action="store_true", help="2 subjects, 4 Myo participants, small grid")
     parser.add_argument("--skip-synthetic", action="store_true", help="only the Myo part")
+    parser.add_argument(
+        "--only",
+        choices=("real", "defaults"),
+        default=None,
+        help="real: the library defaults before/after on every Myo recording; defaults: that and the "
+        "synthetic data set's before/after",
+    )
     args = parser.parse_args()
     try:
-        if not args.skip_synthetic:
-            _run_synthetic(args.dataset, args.quick)
-        _run_myo(args.myo_root, args.quick)
+        if args.only is None:
+            if not args.skip_synthetic:
+                _run_synthetic(args.dataset, args.quick)
+            _run_myo(args.myo_root, args.quick)
+        if args.only == "defaults" or (args.only is None and not args.skip_synthetic):
+            path = args.dataset or DEFAULT_DATASET
+            if is_dataset(path):
+                synthetic_defaults(path, args.quick)
+            else:
+                print(f"\n(c) synthetic before/after skipped: no data set at {path} (pass --dataset DIR)")
+        real_defaults(args.myo_root, args.quick)
     except HimError as exc:  # a data set or Myo folder given explicitly that is not one
         print(f"bench_segmentation: error: {exc}", file=sys.stderr)
         return 2

@@ -1,8 +1,16 @@
-"""Multiclass classifiers of the paper: ADAG-SVM, DAG-SVM, the OvO/OvR/KNN/FCM baselines, the (C, γ)
-search and the node-order sensitivity analysis."""
+"""Multiclass classifiers of the paper: ADAG-SVM, DAG-SVM, the OvO/OvR/KNN/FCM baselines (and LDA, the
+class-seeded FCM), the (C, γ) search and the node-order sensitivity analysis."""
 
-from him.classify.baselines import CLASSIFIER_NAMES, make_classifier, make_knn, make_ovo, make_ovr
-from him.classify.fcm import FuzzyCMeansClassifier, fcm_memberships
+from him.classify.baselines import (
+    CLASSIFIER_NAMES,
+    make_classifier,
+    make_fcm_seeded,
+    make_knn,
+    make_lda,
+    make_ovo,
+    make_ovr,
+)
+from him.classify.fcm import FCM_INITS, FuzzyCMeansClassifier, fcm_memberships
 from him.classify.graphs import (
     GraphTrace,
     adag_predict,
@@ -23,11 +31,13 @@ from him.classify.search import (
     SearchResult,
     grid_search,
     grid_search_per_pair,
+    search_folds,
 )
 
 __all__ = [
     "CLASSIFIER_NAMES",
     "C_EXPONENTS",
+    "FCM_INITS",
     "GAMMA_EXPONENTS",
     "ADAGClassifier",
     "DAGClassifier",
@@ -46,11 +56,14 @@ __all__ = [
     "grid_search",
     "grid_search_per_pair",
     "make_classifier",
+    "make_fcm_seeded",
     "make_knn",
+    "make_lda",
     "make_ovo",
     "make_ovr",
     "order_sensitivity",
     "ovo_vote",
     "pair_index_table",
     "pair_list",
+    "search_folds",
 ]

@@ -6,13 +6,21 @@ Grid. C = 2^-5 … 2^5 (Eq. 11, :data:`C_EXPONENTS`). The paper gives no γ grid
 which suits standardised features. Both grids are arguments, as exponents of 2.
 
 Selection. The score is the mean accuracy over ``n_splits`` stratified folds (shuffled with
-``random_state``). Among scores equal to the best (within 1e-12) the smallest C wins (the paper's rule);
-if several γ remain, the smallest γ wins — the smoothest kernel, the same preference for the simpler
-model.
+``random_state``; :func:`search_folds`). Among scores equal to the best (within 1e-12) the smallest C
+wins (the paper's rule); if several γ remain, the smallest γ wins — the smoothest kernel, the same
+preference for the simpler model.
 
 Refinement. Starting from the grid winner, each round evaluates the 3 × 3 neighbourhood at half the
 previous step in log2 C and log2 γ (the first round: half the grid spacing), clipped to the grid's range,
 and moves to the best point by the same rule (the centre competes too). ``refine_rounds`` rounds.
+
+Groups. Samples that are not independent — the overlapping windows of one trial, the trials of one
+repetition cycle or session — must not be split between a training and a validation fold: a window
+whose neighbour (sharing most of its samples) was trained on is recognised by memory, and the search then
+rewards the narrowest kernel, which generalises worst to a new trial or session. With ``groups`` (one
+id per sample) the folds are :class:`~sklearn.model_selection.StratifiedGroupKFold`: whole groups, class
+proportions kept as far as whole groups allow; each class must occur in at least ``n_splits`` groups.
+Without ``groups`` every sample is its own group (:class:`~sklearn.model_selection.StratifiedKFold`).
 
 Modes. :func:`grid_search` finds one (C, γ) for all pairs (any estimator with ``C`` and ``gamma``
 parameters; default :class:`ADAGClassifier`). :func:`grid_search_per_pair` tunes each pairwise binary
@@ -30,7 +38,7 @@ import numpy as np
 import numpy.typing as npt
 from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, clone
-from sklearn.model_selection import StratifiedKFold, cross_val_score
+from sklearn.model_selection import StratifiedGroupKFold, StratifiedKFold, cross_val_score
 from sklearn.svm import SVC
 from sklearn.utils.multiclass import check_classification_targets
 
@@ -46,6 +54,7 @@ __all__ = [
     "SearchResult",
     "grid_search",
     "grid_search_per_pair",
+    "search_folds",
 ]
 
 logger = logging.getLogger(__name__)
@@ -89,18 +98,68 @@ class PairSearchResult(NamedTuple):
     results: dict[tuple[Any, Any], SearchResult]
 
 
-def _check_folds(y: np.ndarray, n_splits: int) -> None:
+def _check_folds(y: np.ndarray, n_splits: int, groups: np.ndarray | None = None) -> None:
     if not (isinstance(n_splits, int | np.integer) and n_splits >= 2):
         raise InvalidInputError(f"n_splits must be an integer >= 2, got {n_splits!r}")
     classes, counts = np.unique(y, return_counts=True)
     if classes.size < 2:
         raise InvalidInputError(f"the search needs at least 2 classes; got 1 class ({classes[0]!r})")
+    if groups is not None:
+        pairs = np.unique(np.column_stack([np.unique(y, return_inverse=True)[1], groups]), axis=0)
+        counts = np.bincount(pairs[:, 0], minlength=classes.size)
     if counts.min() < n_splits:
-        worst = classes[np.argmin(counts)]
+        worst = _py(classes[np.argmin(counts)])
+        what = "groups holding each class" if groups is not None else "samples per class"
         raise InvalidInputError(
-            f"{n_splits}-fold stratified cross-validation needs at least {n_splits} samples per class; "
+            f"{n_splits}-fold stratified cross-validation needs at least {n_splits} {what}; "
             f"class {worst!r} has {counts.min()}"
         )
+
+
+def _check_groups(groups: npt.ArrayLike | None, n_samples: int) -> np.ndarray | None:
+    """``groups`` as (n_samples,) integer codes, or None."""
+    if groups is None:
+        return None
+    g = np.asarray(groups)
+    if g.ndim != 1 or g.shape[0] != n_samples:
+        raise InvalidInputError(
+            f"groups must hold one group id per sample, (n_samples,) = ({n_samples},); got shape {g.shape}"
+        )
+    return np.unique(g, return_inverse=True)[1]
+
+
+def search_folds(
+    y: npt.ArrayLike,
+    groups: npt.ArrayLike | None = None,
+    *,
+    n_splits: int = 5,
+    random_state: int | None = 0,
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The (train index, validation index) folds of the search (module docstring, "Groups").
+
+    Args:
+        y: (n_samples,) class labels.
+        groups: (n_samples,) group id of each sample (a trial, a repetition cycle, a session), or None
+            for one group per sample.
+        n_splits: folds, >= 2.
+        random_state: seed of the shuffle.
+
+    Returns:
+        ``n_splits`` pairs of int index arrays; with ``groups``, no group is in both parts of a pair.
+
+    Raises:
+        InvalidInputError: ``n_splits`` < 2, a single class, a class with fewer samples (or groups)
+            than ``n_splits``, or ``groups`` of another length than ``y``.
+    """
+    y = np.asarray(y)
+    check_classification_targets(y)
+    g = _check_groups(groups, y.shape[0])
+    _check_folds(y, n_splits, g)
+    if g is None:
+        cv = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=random_state)
+        return list(cv.split(np.zeros((y.size, 1)), y))
+    cv = StratifiedGroupKFold(n_splits=n_splits, shuffle=True, random_state=random_state)
+    return list(cv.split(np.zeros((y.size, 1)), y, g))
 
 
 def _exponents(values: Sequence[float], name: str) -> np.ndarray:
@@ -127,6 +186,7 @@ def grid_search(
     X: npt.ArrayLike,
     y: npt.ArrayLike,
     *,
+    groups: npt.ArrayLike | None = None,
     estimator: BaseEstimator | None = None,
     C_exponents: Sequence[float] = C_EXPONENTS,
     gamma_exponents: Sequence[float] = GAMMA_EXPONENTS,
@@ -135,18 +195,34 @@ def grid_search(
     random_state: int | None = 0,
     n_jobs: int | None = None,
 ) -> SearchResult:
-    """Search one (C, γ) for ``estimator`` (default :class:`ADAGClassifier`) on X (n_samples, n_features),
-    y (n_samples,). ``C_exponents``, ``gamma_exponents``: log2 grids; ``n_jobs``: joblib workers over
-    grid points. See the module docstring for the rules."""
+    """Search one (C, γ) for ``estimator`` (see the module docstring for the rules).
+
+    Args:
+        X: (n_samples, n_features) features (standardised).
+        y: (n_samples,) labels.
+        groups: (n_samples,) group of each sample (e.g. the trial of each window), or None: folds of
+            whole groups (:func:`search_folds`).
+        estimator: any estimator with ``C`` and ``gamma`` parameters; default :class:`ADAGClassifier`.
+        C_exponents, gamma_exponents: log2 grids.
+        n_splits: cross-validation folds.
+        refine_rounds: rounds of the 3 × 3 refinement.
+        random_state: seed of the fold shuffle.
+        n_jobs: joblib workers over grid points.
+
+    Returns:
+        The :class:`SearchResult`.
+
+    Raises:
+        InvalidInputError: bad grids, ``n_splits`` or ``refine_rounds``; too few samples (groups) of a
+            class for the folds; ``groups`` of another length than ``y``.
+    """
     X = np.asarray(X, dtype=float)
     y = np.asarray(y)
-    check_classification_targets(y)
-    _check_folds(y, n_splits)
     if not (isinstance(refine_rounds, int | np.integer) and refine_rounds >= 0):
         raise InvalidInputError(f"refine_rounds must be an integer >= 0, got {refine_rounds!r}")
+    cv = search_folds(y, groups, n_splits=n_splits, random_state=random_state)
     ce, ge = _exponents(C_exponents, "C_exponents"), _exponents(gamma_exponents, "gamma_exponents")
     est = ADAGClassifier() if estimator is None else estimator
-    cv = StratifiedKFold(n_splits=n_splits, shuffle=True, random_state=random_state)
     parallel = Parallel(n_jobs=n_jobs)
     scores: dict[tuple[float, float], float] = {}
 
@@ -192,6 +268,7 @@ def grid_search_per_pair(
     X: npt.ArrayLike,
     y: npt.ArrayLike,
     *,
+    groups: npt.ArrayLike | None = None,
     C_exponents: Sequence[float] = C_EXPONENTS,
     gamma_exponents: Sequence[float] = GAMMA_EXPONENTS,
     n_splits: int = 5,
@@ -199,13 +276,15 @@ def grid_search_per_pair(
     random_state: int | None = 0,
     n_jobs: int | None = None,
 ) -> PairSearchResult:
-    """Tune each pairwise binary RBF SVM on its own two classes; ``n_jobs`` joblib workers over pairs.
+    """Tune each pairwise binary RBF SVM on its own two classes; ``n_jobs`` joblib workers over pairs,
+    ``groups`` as in :func:`grid_search` (the other arguments too).
 
     Returns ``pair_params`` for every pair of the sorted classes, for ``ADAGClassifier(pair_params=…)``."""
     X = np.asarray(X, dtype=float)
     y = np.asarray(y)
     check_classification_targets(y)
-    _check_folds(y, n_splits)
+    g = _check_groups(groups, y.shape[0])
+    _check_folds(y, n_splits, g)
     classes = np.unique(y)
     keys = [(_py(classes[a]), _py(classes[b])) for a, b in pair_list(classes.size)]
     masks = [(y == a) | (y == b) for a, b in keys]
@@ -217,6 +296,8 @@ def grid_search_per_pair(
         refine_rounds=refine_rounds,
         random_state=random_state,
     )
-    results = Parallel(n_jobs=n_jobs)(delayed(grid_search)(X[mk], y[mk], **kwargs) for mk in masks)
+    results = Parallel(n_jobs=n_jobs)(
+        delayed(grid_search)(X[mk], y[mk], groups=None if g is None else g[mk], **kwargs) for mk in masks
+    )
     by_pair = dict(zip(keys, results, strict=True))
     return PairSearchResult({k: (r.best_C, r.best_gamma) for k, r in by_pair.items()}, by_pair)

@@ -72,11 +72,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-v, -vv)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     _register_motions(sub)
+    from him.cli import importing as importing_cli
     from him.cli import recognition as recognition_cli  # loads scikit-learn: inside main's Ctrl-C guard
     from him.cli import stream as stream_cli
 
     recognition_cli.register(sub)
     stream_cli.register(sub)
+    importing_cli.register(sub)
     for ep in sorted(entry_points(group="him.commands"), key=lambda e: e.name):
         try:
             register = ep.load()

@@ -16,7 +16,12 @@ file unless ``--overwrite``).
 ``him experiment`` without ``--folds`` runs the paper's five folds, or fewer when the data set has
 fewer repetitions of a motion (``ExperimentConfig(n_splits=None)``, see
 :func:`~him.evaluation.experiment.within_splits`), and says so; with ``--folds K`` a data set with
-fewer than K repetitions is refused with the largest K that fits.
+fewer than K repetitions is refused with the largest K that fits. Its protocols: ``--protocol NAME``,
+which may be repeated and may hold a comma list (``--protocol within --protocol loso`` is
+``--protocol within,loso``); ``--protocols`` is the same option under its older name. Without either,
+the default protocols (within, loso) run. ``--mode window`` decides per window (``--window-s``,
+``--step-s``, ``--vote``, see :mod:`him.evaluation.windows`). The console table gives each accuracy
+with its 95 % interval (the report's) and the number of decisions.
 
 The help texts are plain text (argparse prints them verbatim): no reStructuredText markup there.
 """
@@ -33,9 +38,13 @@ import numpy as np
 
 from him.classify.baselines import CLASSIFIER_NAMES
 from him.data import open_dataset
+from him.emg.feature_sets import FEATURE_SETS
+from him.emg.features import DEFAULT_FEATURES
+from him.errors import InvalidInputError
 from him.evaluation.experiment import ExperimentConfig, run_experiment
-from him.evaluation.report import PAPER_ACCURACY, check_report_target, write_report
-from him.evaluation.results import PAPER_SPLITS, PROTOCOLS
+from him.evaluation.report import check_report_target, paper_accuracy, write_report
+from him.evaluation.results import DEFAULT_PROTOCOLS, PAPER_SPLITS, PROTOCOLS, SESSION_PAIRS, ExperimentResult
+from him.recognition.emg_columns import check_emg_features
 from him.recognition.features import MODALITIES, TRIAL_SOURCES, TrialData, trials_from_recording
 from him.recognition.model_file import check_output_file
 from him.recognition.recognizer import MODES, Recognizer
@@ -103,6 +112,15 @@ def _seed(text: str) -> int:
     return v
 
 
+def _vote(text: str) -> int:
+    v = _integer(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(
+            f"expected an integer >= 1 (windows voted over; 1: no vote), got {text!r}"
+        )
+    return v
+
+
 def _folds(text: str) -> int:
     lo, hi = FOLDS_RANGE
     v = _integer(text)
@@ -122,6 +140,13 @@ def _dataset_dir(text: str) -> str:
 
 def _names(text: str) -> tuple[str, ...]:
     return tuple(t.strip() for t in text.split(",") if t.strip())
+
+
+def _features(text: str) -> str:
+    try:
+        return check_emg_features(text.strip())
+    except InvalidInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def load_trials(dataset: str, source: str = "trials") -> tuple[list[TrialData], np.ndarray, list[str] | None]:
@@ -161,6 +186,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         gamma=args.gamma,
         window_s=args.window_s,
         step_s=args.step_s,
+        emg_features=args.features,
     )
     model.validate_params()
     check_output_file(args.out, overwrite=args.overwrite)
@@ -199,13 +225,46 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiment_header(result: ExperimentResult) -> list[str]:
+    """What the console table rests on: protocols, decisions, classes, the interval."""
+    c = result.config
+    if c.mode == "window":
+        vote = "no vote" if c.vote == 1 else f"causal majority vote over the last {c.vote} windows"
+        mode = f"window mode ({c.window_s:g} s windows every {c.step_s:g} s, {vote})"
+    else:
+        mode = "trial mode (one decision per trial)"
+    pairs = f", cross-session pairs: {c.session_pairs}" if "cross-session" in c.protocols else ""
+    names = ", ".join(result.label_names)
+    return [
+        f"protocols: {', '.join(c.protocols)}{pairs}; {mode}",
+        f"classes ({result.labels.size}): {names}",
+        "accuracy [95 % CI] (n decisions): Wilson's interval, or where a trial has several decisions the "
+        "bootstrap over trials",
+    ]
+
+
+def _cell(result: ExperimentResult, p: str, m: str, c: str) -> str:
+    if not result.decisions(p, m, c).trial.size:
+        return "—"
+    ci = result.interval(p, m, c)
+    n = str(ci.n_decisions) if ci.n_decisions == ci.n_trials else f"{ci.n_decisions}/{ci.n_trials}t"
+    return f"{100 * ci.accuracy:6.2f}% [{100 * ci.shown.low:5.1f}-{100 * ci.shown.high:5.1f}] ({n})"
+
+
 def cmd_experiment(args: argparse.Namespace) -> int:
     """``him experiment``: the paper's protocols, report and figures."""
+    protocols = tuple(p for names in args.protocols for p in names) if args.protocols else DEFAULT_PROTOCOLS
     cfg = ExperimentConfig(
-        protocols=args.protocols,
+        protocols=protocols,
         modalities=args.modalities,
         classifiers=args.classifiers,
         n_splits=args.folds,
+        session_pairs=args.session_pairs,
+        mode=args.mode,
+        window_s=args.window_s,
+        step_s=args.step_s,
+        vote=args.vote,
+        emg_features=args.features,
         grid_search=args.grid_search,
         n_orders=args.n_orders,
         n_jobs=args.n_jobs,
@@ -224,12 +283,19 @@ def cmd_experiment(args: argparse.Namespace) -> int:
             f"note: within-subject cross-validation used {k} folds, not the paper's {PAPER_SPLITS}: "
             f"some subject has only {k} trials of some motion" + "; --folds K sets the count"
         )
-    print(f"{'modality':<8} {'classifier':<10} {'paper':>8} " + " ".join(f"{p:>8}" for p in cfg.protocols))
-    for m in cfg.modalities:
-        for c in cfg.classifiers:
-            paper = PAPER_ACCURACY.get((m, c))
-            cells = " ".join(f"{100 * result.accuracy(p, m, c):>7.2f}%" for p in cfg.protocols)
-            print(f"{m:<8} {c:<10} {'—' if paper is None else f'{100 * paper:.2f}%':>8} {cells}")
+    for line in _experiment_header(result):
+        print(line)
+    rows = [[_cell(result, p, m, c) for p in cfg.protocols] for m in cfg.modalities for c in cfg.classifiers]
+    width = [max(len(p), *(len(r[i]) for r in rows)) for i, p in enumerate(cfg.protocols)]
+    print(
+        f"{'modality':<8} {'classifier':<10} {'paper':>8} "
+        + " ".join(f"{p:>{w}}" for p, w in zip(cfg.protocols, width, strict=True))
+    )
+    keys = [(m, c) for m in cfg.modalities for c in cfg.classifiers]
+    for (m, c), row in zip(keys, rows, strict=True):
+        paper = paper_accuracy(m, c)
+        cells = " ".join(f"{v:>{w}}" for v, w in zip(row, width, strict=True))
+        print(f"{m:<8} {c:<10} {'—' if paper is None else f'{100 * paper:.2f}%':>8} {cells}")
     print(f"report written to {out / 'report.md'}")
     return 0
 
@@ -262,26 +328,47 @@ Run the paper's evaluation on a data set and write OUT/report.md (the
 paper's accuracies beside ours), OUT/figures/*.png (Figures 6-12 and the
 node-order sensitivity) and OUT/results.json.
 
-Protocols: 'within' is the paper's, stratified k-fold cross-validation over
+Protocols (--protocol, repeatable or a comma list; --protocols is the same
+option): 'within' is the paper's, stratified k-fold cross-validation over
 each subject's trials (k = {PAPER_SPLITS} by default; --folds sets it);
-'loso' leaves one subject out. Every fold needs a trial of each motion, so
+'loso' leaves one subject out; 'cross-session' trains on one session of a
+subject and tests on another (--session-pairs first: train on the first
+session, test on each later one; all: every ordered pair). Without
+--protocol: within and loso. Every fold needs a trial of each motion, so
 without --folds a data set with fewer repetitions per motion gets fewer
 folds, with a note (the mini preset has 2 repetitions: 2 folds, each
 holding out one trial of every motion). With --folds K, a data set with
-fewer than K repetitions of a motion is refused."""
+fewer than K repetitions of a motion is refused.
+
+Modes: 'trial' (the paper's) decides once per trial; 'window' once per
+sliding window (--window-s, --step-s) of each test trial, after a causal
+majority vote over the last --vote windows of the same trial (1: none).
+Every accuracy is printed with its 95 % confidence interval and the number
+of decisions: Wilson's interval, or where a trial has several decisions
+(windows) the bootstrap over trials."""
 
 EXPERIMENT_EPILOG = """\
 examples:
   him experiment mini --out report
   him experiment paper --out report --folds 5 --n-jobs -1
-  him experiment paper --out report --protocols loso --modalities semg"""
+  him experiment paper --out report --protocols loso --modalities semg
+  him experiment myo --out report --protocol cross-session --modalities semg \\
+      --mode window --window-s 0.2 --step-s 0.05 --vote 5 \\
+      --classifiers adag,ovo,lda,knn"""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``train``, ``evaluate`` and ``experiment`` sub-commands to ``sub``."""
     raw = {"formatter_class": argparse.RawDescriptionHelpFormatter}
     src = {"choices": TRIAL_SOURCES, "default": "trials", "help": "trial boundaries (default: trials)"}
-    data = {"type": _dataset_dir, "help": "data set directory (written by 'him generate')"}
+    data = {"type": _dataset_dir, "help": "data set directory (written by 'him generate' or 'him import')"}
+    features = {
+        "type": _features,
+        "default": DEFAULT_FEATURES,
+        "metavar": "SET",
+        "help": f"sEMG features: a feature set, {', '.join(FEATURE_SETS)}, or several joined by '+' "
+        "(e.g. tdpsd+logvar); default: the paper's six (= paper)",
+    }
     p = sub.add_parser(
         "train",
         help="train a recogniser on a data set",
@@ -308,6 +395,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--step-s", type=_positive, default=0.05, help="window hop of the window mode, s (default 0.05)"
     )
+    p.add_argument("--features", **features)
     p.add_argument("--source", **src)
     p.add_argument("--out", required=True, help="model file to write (.skops)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing model file at --out")
@@ -343,7 +431,38 @@ def register(sub: argparse._SubParsersAction) -> None:
         f"{PAPER_SPLITS}, or fewer if the data set has fewer repetitions of a motion)",
     )
     p.add_argument(
-        "--protocols", type=_names, default=PROTOCOLS, help="comma list of: within, loso (default both)"
+        "--protocol",
+        "--protocols",
+        dest="protocols",
+        type=_names,
+        action="append",
+        default=None,
+        metavar="NAME",
+        help=f"protocol(s): {', '.join(PROTOCOLS)}; repeat or give a comma list "
+        f"(default: {', '.join(DEFAULT_PROTOCOLS)})",
+    )
+    p.add_argument(
+        "--session-pairs",
+        choices=SESSION_PAIRS,
+        default="first",
+        help="cross-session: train on the first session, test on each later one (first, default), "
+        "or every ordered pair (all)",
+    )
+    p.add_argument(
+        "--mode", default="trial", help="one decision per trial or per window: trial (default), window"
+    )
+    p.add_argument(
+        "--window-s", type=_positive, default=0.2, help="window length of the window mode, s (default 0.2)"
+    )
+    p.add_argument(
+        "--step-s", type=_positive, default=0.05, help="window hop of the window mode, s (default 0.05)"
+    )
+    p.add_argument(
+        "--vote",
+        type=_vote,
+        default=1,
+        metavar="N",
+        help="window mode: causal majority vote over the last N windows of a trial (default 1: none)",
     )
     p.add_argument(
         "--modalities",
@@ -371,6 +490,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--seed", type=_seed, default=0, help=f"seed of folds, orders and FCM, 0 to {_MAX_SEED} (default 0)"
     )
+    p.add_argument("--features", **features)
     p.add_argument("--source", **src)
     p.add_argument("--overwrite", action="store_true", help="replace a previous report in --out")
     p.set_defaults(func=cmd_experiment)

@@ -5,6 +5,8 @@
 * :class:`Dataset`, :func:`write_manifest` — a directory of sessions; :func:`check_output_dir` and
   :func:`prepare_output_dir` ready a directory for one, removing only files of ours.
 * :func:`load_myo_recording`, :func:`load_asl_depth` — the real recordings in ``../shared/data/real``.
+* :func:`import_recordings`, :func:`import_to_dataset` — recordings of other formats (XDF, EDF/BDF,
+  NinaPro .mat, CSV folders, NPZ; :mod:`him.data.importers`) as recordings and data sets.
 """
 
 from him.data.dataset import (
@@ -32,6 +34,13 @@ from him.data.hdf5_read import (
     read_recording,
     read_recording_info,
 )
+from him.data.importers import (
+    IMPORT_FORMATS,
+    ImportOptions,
+    detect_format,
+    import_recordings,
+    import_to_dataset,
+)
 from him.data.output_dir import check_output_dir, prepare_output_dir
 from him.data.real import (
     ASL_LETTERS,
@@ -57,6 +66,7 @@ __all__ = [
     "DATASET_FORMAT_VERSION",
     "FORMAT_NAME",
     "FORMAT_VERSION",
+    "IMPORT_FORMATS",
     "MANIFEST_NAME",
     "MYO_CLASS_NAMES",
     "MYO_FS_NOMINAL",
@@ -67,6 +77,7 @@ __all__ = [
     "AslDepthFrame",
     "Dataset",
     "FrameBatch",
+    "ImportOptions",
     "Manifest",
     "ManifestEntry",
     "MyoFile",
@@ -75,6 +86,9 @@ __all__ = [
     "Trial",
     "atomic_file",
     "check_output_dir",
+    "detect_format",
+    "import_recordings",
+    "import_to_dataset",
     "is_dataset",
     "is_recording_file",
     "list_myo_recordings",

@@ -3,13 +3,16 @@
 ::
 
     my_dataset/
-        manifest.json       format "him-dataset" 1.0, protocol, seed, generator version, file list
+        manifest.json       format "him-dataset" 1.1, protocol, seed, generator version, file list
         subject_00.h5       one recording file per subject session (:mod:`him.data.hdf5`)
         subject_01.h5
+        subject_01_s2.h5    subject 1's second session
         ...
 
-The manifest lists, per file, its subject id, size in bytes, SHA-256 and a few figures
+The manifest lists, per file, its subject id, session, size in bytes, SHA-256 and a few figures
 (samples, channels, trials, frames, rate), so a reader can check a copy without opening every file.
+A subject may have several sessions, one file each; (subject, session) pairs are unique. Version 1.1
+added the ``session`` field; a 1.0 manifest (without it) reads with session 1 for every file.
 """
 
 from __future__ import annotations
@@ -45,13 +48,24 @@ __all__ = [
 
 
 DATASET_FORMAT_NAME = "him-dataset"
-DATASET_FORMAT_VERSION = "1.0"
+DATASET_FORMAT_VERSION = "1.1"
 MANIFEST_NAME = "manifest.json"
 
 
-def recording_filename(subject_id: int) -> str:
-    """File name of a subject's recording in a data set: ``subject_03.h5``."""
-    return f"subject_{int(subject_id):02d}.h5"
+def recording_filename(subject_id: int, session: int = 1) -> str:
+    """File name of a subject session's recording in a data set.
+
+    Session 1 is ``subject_03.h5`` (the name of data sets with one session per subject); session
+    ``k`` ≥ 2 is ``subject_03_s2.h5``.
+
+    Raises:
+        InvalidInputError: ``subject_id`` < 0 or ``session`` < 1.
+    """
+    subject_id, session = int(subject_id), int(session)
+    if subject_id < 0 or session < 1:
+        raise InvalidInputError(f"subject id must be ≥ 0 and session ≥ 1, got {subject_id} and {session}")
+    suffix = "" if session == 1 else f"_s{session}"
+    return f"subject_{subject_id:02d}{suffix}.h5"
 
 
 @dataclass(frozen=True)
@@ -67,6 +81,8 @@ class ManifestEntry:
     n_trials: int
     n_frames: int
     fs: float
+    session: int = 1
+    """Session number of the subject (≥ 1); 1 in manifests written before sessions were recorded."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +90,7 @@ class Manifest:
     """The content of ``manifest.json``.
 
     Attributes:
-        files: the recording files, in subject order as written.
+        files: the recording files, in (subject, session) order as written.
         preset: name of the generation preset or protocol ("paper", "quick", "myo", ...).
         seed: root random seed of the generator, or None (real data).
         generator_version: version of the software that wrote the data set.
@@ -93,8 +109,17 @@ class Manifest:
 
 
 def manifest_entry(path: str | os.PathLike[str], rec: Recording) -> ManifestEntry:
-    """Describe the written file ``path`` holding ``rec``: size and SHA-256 are taken from the file."""
+    """Describe the written file ``path`` holding ``rec``: size and SHA-256 are taken from the file.
+
+    The session is ``rec.attrs["session"]`` (an integer ≥ 1), or 1 when the recording has none.
+
+    Raises:
+        InvalidInputError: ``rec.attrs["session"]`` is not an integer ≥ 1.
+    """
     p = Path(path)
+    session = rec.attrs.get("session", 1)
+    if isinstance(session, bool) or not isinstance(session, int) or session < 1:
+        raise InvalidInputError(f"attrs['session'] must be an integer ≥ 1, got {session!r}")
     return ManifestEntry(
         file=p.name,
         subject_id=rec.subject_id,
@@ -105,6 +130,7 @@ def manifest_entry(path: str | os.PathLike[str], rec: Recording) -> ManifestEntr
         n_trials=rec.n_trials,
         n_frames=rec.n_frames,
         fs=float(rec.fs),
+        session=session,
     )
 
 
@@ -129,14 +155,15 @@ def write_manifest(
     """Write ``directory/manifest.json`` atomically and return its path.
 
     Raises:
-        InvalidInputError: a listed file is absent from ``directory``, file names repeat, or
-            ``protocol`` is not JSON-able.
+        InvalidInputError: a listed file is absent from ``directory``, file names or (subject,
+            session) pairs repeat, or ``protocol`` is not JSON-able.
     """
     d = Path(directory)
     files = tuple(entries)
     names = [e.file for e in files]
     if len(set(names)) != len(names):
         raise InvalidInputError(f"manifest lists a file more than once: {names}")
+    _check_sessions_unique(files, str(d))
     absent = [n for n in names if not (d / n).is_file()]
     if absent:
         raise InvalidInputError(f"manifest lists files that are not in {d}: {absent}")
@@ -165,7 +192,9 @@ def read_manifest(directory: str | os.PathLike[str]) -> Manifest:
 
     Raises:
         DataFormatError: no manifest, not JSON, not ours, a newer major version, a missing or
-            mistyped field, or a file listed twice; the message names the file.
+            mistyped field, or a file listed twice; the message names the file. (Two files of one
+            subject session are refused by :func:`write_manifest`, not here, so that a hand-edited
+            manifest still reads.)
     """
     p = Path(directory) / MANIFEST_NAME
     try:
@@ -227,9 +256,25 @@ def _entry(row: object) -> ManifestEntry:
         if not ok or isinstance(v, bool):
             raise ValueError(f"field {name!r} must be a {kind.__name__}, got {v!r}")
         values[name] = kind(v)
+    session = row.get("session", 1)  # absent from 1.0 manifests
+    if isinstance(session, bool) or not isinstance(session, int) or session < 1:
+        raise ValueError(f"field 'session' must be an integer ≥ 1, got {session!r}")
+    values["session"] = session
     if Path(values["file"]).name != values["file"]:
         raise ValueError(f"file {values['file']!r} must be a plain file name inside the data set")
     return ManifestEntry(**values)
+
+
+def _check_sessions_unique(entries: Iterable[ManifestEntry], where: str) -> None:
+    first: dict[tuple[int, int], str] = {}
+    for e in entries:
+        key = (e.subject_id, e.session)
+        if key in first:
+            raise InvalidInputError(
+                f"{where}: {first[key]} and {e.file} are both subject {key[0]} session {key[1]}; each "
+                "subject session is one recording file"
+            )
+        first[key] = e.file
 
 
 def is_dataset(directory: str | os.PathLike[str]) -> bool:
@@ -289,6 +334,11 @@ class Dataset:
     def subject_ids(self) -> tuple[int, ...]:
         """Subject id of each file, in manifest order."""
         return tuple(e.subject_id for e in self.manifest.files)
+
+    @property
+    def sessions(self) -> tuple[int, ...]:
+        """Session of each file (≥ 1), in manifest order."""
+        return tuple(e.session for e in self.manifest.files)
 
     def read(self, i: int, *, load_frames: bool = True) -> Recording:
         """Read recording ``i`` (0 ≤ i < len(self)) from disk.

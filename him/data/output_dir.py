@@ -4,7 +4,7 @@
 set (so a generator can refuse before hours of work); :func:`prepare_output_dir` then acts on the same
 decision. What counts as ours is decided by each file's content and name, never by a manifest's word:
 
-* a recording file named as a data set's writer names it (``subject_NN.h5``, see
+* a recording file named as a data set's writer names it (``subject_NN.h5``, ``subject_NN_sK.h5``, see
   :func:`~him.data.recording_filename`) whose root attribute ``format`` is ``him-recording``;
 * the data set's ``manifest.json``, when it is a manifest of ours;
 * leftover temporaries of interrupted atomic writes of those names (``.subject_NN.h5.<8 hex>.tmp``,
@@ -30,13 +30,14 @@ __all__ = ["check_output_dir", "prepare_output_dir"]
 
 log = logging.getLogger(__name__)
 
-_RECORDING_RE = re.compile(r"subject_(\d+)\.h5")
-_TMP_RE = re.compile(r"\.(subject_\d+\.h5|manifest\.json)\.[0-9a-f]{8}\.tmp")  # of atomic_file
+_RECORDING_RE = re.compile(r"subject_(\d+)(?:_s(\d+))?\.h5")
+_TMP_RE = re.compile(r"\.(subject_\d+(?:_s\d+)?\.h5|manifest\.json)\.[0-9a-f]{8}\.tmp")  # of atomic_file
 
 
 def _is_our_name(name: str) -> bool:
     m = _RECORDING_RE.fullmatch(name)
-    return m is not None and recording_filename(int(m[1])) == name
+    session = int(m[2]) if m is not None and m[2] else 1
+    return m is not None and session >= 1 and recording_filename(int(m[1]), session) == name
 
 
 def _nearest_existing(d: Path) -> Path:

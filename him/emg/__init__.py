@@ -2,6 +2,15 @@
 (Table 2) and causal, stateful filters."""
 
 from him._validation import MAX_EMG_CHANNELS
+from him.emg.calibration import EMG_UNITS, calibrate_rest_threshold, clip_for_unit, rest_runs
+from him.emg.feature_sets import (
+    FEATURE_SET_COLUMNS,
+    FEATURE_SETS,
+    feature_set_names,
+    parse_feature_set,
+    segment_feature_set,
+    window_feature_set,
+)
 from him.emg.features import (
     DEFAULT_FEATURES,
     FEATURES,
@@ -13,14 +22,26 @@ from him.emg.features import (
 )
 from him.emg.filters import EMGFilter, FilterDesign, design_emg_filter, filter_emg
 from him.emg.muscles import MUSCLE_NAMES, MUSCLES, Muscle
-from him.emg.segmentation import Segment, Segmenter, SegmentEvent, calibrate_threshold, moving_rms, segment
+from him.emg.segmentation import (
+    Segment,
+    Segmenter,
+    SegmentEvent,
+    calibrate_threshold,
+    moving_rms,
+    segment,
+    segment_sum,
+    sum_counts,
+)
 from him.emg.subject import DIFFICULTY_PRESETS, DifficultyPreset, SubjectModel
 from him.emg.synth import SCALE_UV, EMGSignal, synthesize_emg
 
 __all__ = [
     "DEFAULT_FEATURES",
     "DIFFICULTY_PRESETS",
+    "EMG_UNITS",
     "FEATURES",
+    "FEATURE_SETS",
+    "FEATURE_SET_COLUMNS",
     "MAX_EMG_CHANNELS",
     "MUSCLES",
     "MUSCLE_NAMES",
@@ -35,14 +56,23 @@ __all__ = [
     "SegmentEvent",
     "Segmenter",
     "SubjectModel",
+    "calibrate_rest_threshold",
     "calibrate_threshold",
+    "clip_for_unit",
     "design_emg_filter",
     "feature_names",
+    "feature_set_names",
     "filter_emg",
     "moving_rms",
+    "parse_feature_set",
+    "rest_runs",
     "segment",
+    "segment_feature_set",
     "segment_features",
+    "segment_sum",
+    "sum_counts",
     "synthesize_emg",
+    "window_feature_set",
     "window_features",
     "window_starts",
 ]

@@ -20,8 +20,17 @@ minima: the product of the two slopes is in µV², so it is compared with ``ε_S
 a slope sign change counts when the geometric mean of its two slope magnitudes reaches ``ε_SSC``.
 With ``ε = 0`` both features count every strict sign change. Defaults: :data:`ZC_EPS_UV` and
 :data:`SSC_EPS_UV` = 2 µV, below the few-µV rest noise of surface electrodes and above the usual ADC
-step; the paper does not state its ε. WL, ZC and SSC are sums, so for segments of different lengths
-they grow with duration, as in the paper.
+step; the paper does not state its ε. Either threshold may also be a (C,) array of one per channel:
+for sEMG of unknown unit (raw counts), :func:`eps_from_rest` sets them relative to each channel's rest
+noise, ``ε = EPS_REST_FACTOR · σ_rest`` with :data:`EPS_REST_FACTOR` = 0.5: as 2 µV is about half the
+few-µV rest noise of surface electrodes, half of the rest RMS, whatever the unit. On the real Myo
+recordings (8-bit counts, rest RMS 2–17 counts per channel; cross-session windows of the five
+participants with three sessions, as in ``benchmarks/bench_recognition.py``) the ADAG window accuracy
+is 83.4 % with ε = 2 counts and 83.4–83.7 % with ε = 0.25, 0.5 or 1 × σ_rest (LDA 81.2 % and
+81.3–82.5 %): near the noise, the counts of sEMG in motion depend little on ε. What the relative ε
+buys is that the thresholds follow the scale of the counts (for a 16-bit converter 2 counts lie far
+below the noise, and ε = 0 counts the noise's own crossings). WL, ZC
+and SSC are sums, so for segments of different lengths they grow with duration, as in the paper.
 
 For a fixed window AAC = WL/(N−1): the two columns are collinear. Both are kept because the paper keeps
 both; a linear model sees one redundant direction, the RBF SVM of the paper is unaffected.
@@ -55,21 +64,26 @@ import numpy as np
 import numpy.typing as npt
 
 from him._validation import (
+    MAX_EMG_ABS,
     check_emg,
+    check_emg_shape,
+    check_emg_values,
     check_positive,
     check_real,
     check_sampling_rate,
     format_choices,
 )
-from him.emg.feature_sums import TERM_LAG, FeatureTerms, segment_totals, window_sums
+from him.emg.feature_sums import TERM_LAG, FeatureTerms, fused_totals, segment_totals, window_sums
 from him.errors import InvalidInputError
 
 __all__ = [
     "DEFAULT_FEATURES",
+    "EPS_REST_FACTOR",
     "FEATURES",
     "SSC_EPS_UV",
     "ZC_EPS_UV",
     "Feature",
+    "eps_from_rest",
     "feature_names",
     "segment_features",
     "window_features",
@@ -80,6 +94,11 @@ ZC_EPS_UV = 2.0
 """Default ZC threshold ε_ZC on the step ``|x_i − x_{i+1}|``, µV."""
 SSC_EPS_UV = 2.0
 """Default SSC threshold ε_SSC, µV; the slope product (µV²) is compared with its square."""
+EPS_REST_FACTOR = 0.5
+"""ZC/SSC threshold relative to the rest noise, ``ε = EPS_REST_FACTOR · σ_rest`` (:func:`eps_from_rest`)."""
+
+Eps = float | np.ndarray
+"""A ZC or SSC threshold: one number (µV) for every channel, or a (C,) array of one per channel."""
 
 DEFAULT_FEATURES: tuple[str, ...] = ("MAV", "WL", "RMS", "AAC", "ZC", "SSC")
 """The paper's six features (Table 2), in the order of its table."""
@@ -123,13 +142,12 @@ class Feature:
     description: str
 
     def __call__(
-        self, emg_uV: npt.ArrayLike, *, zc_eps_uV: float = ZC_EPS_UV, ssc_eps_uV: float = SSC_EPS_UV
+        self, emg_uV: npt.ArrayLike, *, zc_eps_uV: Eps = ZC_EPS_UV, ssc_eps_uV: Eps = SSC_EPS_UV
     ) -> np.ndarray:
         """Feature per channel of a segment ``emg_uV`` (n, C) µV → (C,) float64."""
         zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
-        x = _as_emg(emg_uV, min_samples=2)
-        totals = segment_totals(x, {self.term}, zc_eps, ssc_eps)
-        return self.finish(totals[self.term], x.shape[0])
+        totals, n = _totals(emg_uV, {self.term}, zc_eps, ssc_eps, MAX_EMG_ABS)
+        return self.finish(totals[self.term], n)
 
 
 FEATURES: Mapping[str, Feature] = MappingProxyType(
@@ -174,9 +192,58 @@ def _resolve(names: str | Iterable[str]) -> tuple[Feature, ...]:
     return tuple(FEATURES[str(n)] for n in listed)
 
 
-def _check_eps(value: object, name: str) -> float:
-    """A ZC or SSC threshold: a finite real number ≥ 0 µV."""
-    return check_real(value, name, low=0.0, unit="µV")
+def _check_eps(value: object, name: str) -> Eps:
+    """A ZC or SSC threshold: a finite real number ≥ 0 µV, or a (C,) array of them."""
+    if type(value) is float and 0.0 <= value < np.inf:
+        return value  # the common case, without the general checks
+    if np.ndim(value) == 0:
+        return check_real(value, name, low=0.0, unit="µV")
+    a = np.asarray(value)
+    if a.ndim != 1 or a.dtype.kind not in "iuf":
+        raise InvalidInputError(
+            f"{name} must be a number ≥ 0 µV or a (n_channels,) array of them, got an array of shape "
+            f"{a.shape} and dtype {a.dtype}"
+        )
+    if not np.isfinite(a).all() or (a < 0).any():
+        bad = int(np.flatnonzero(~np.isfinite(a) | (a < 0))[0])
+        raise InvalidInputError(f"{name}[{bad}] = {a[bad]}; every threshold must be finite and ≥ 0 µV")
+    return a.astype(np.float64)
+
+
+def _match_channels(x: np.ndarray, *eps: tuple[Eps, str]) -> None:
+    for value, name in eps:
+        if isinstance(value, np.ndarray) and value.size != x.shape[1]:
+            raise InvalidInputError(
+                f"{name} has {value.size} values; emg_uV has {x.shape[1]} channels "
+                "(one threshold per channel)"
+            )
+
+
+def eps_from_rest(rest_rms_uV: npt.ArrayLike, factor: float = EPS_REST_FACTOR) -> np.ndarray:
+    """ZC/SSC thresholds relative to the rest noise: ``factor · rest_rms_uV``, (C,) float64.
+
+    Args:
+        rest_rms_uV: (C,) RMS of each channel at rest (high-passed), in the unit of the sEMG.
+        factor: ε in units of the rest RMS (:data:`EPS_REST_FACTOR`).
+    """
+    r = np.asarray(rest_rms_uV, dtype=np.float64)
+    if r.ndim != 1 or not np.isfinite(r).all() or (r < 0).any():
+        raise InvalidInputError(f"rest_rms_uV must be (C,) finite values ≥ 0, got {r!r:.80}")
+    return check_real(factor, "factor", low=0.0) * r
+
+
+def _totals(
+    emg_uV: npt.ArrayLike, keys: set[str], zc_eps: Eps, ssc_eps: Eps, max_abs: float
+) -> tuple[dict[str, np.ndarray], int]:
+    """Term totals of one segment (≥ 2 samples) and its length: one compiled pass when it can, else
+    the checked numpy path (which raises on bad samples)."""
+    x = check_emg_shape(emg_uV, "emg_uV", min_samples=2, needs="the features need")
+    _match_channels(x, (zc_eps, "zc_eps_uV"), (ssc_eps, "ssc_eps_uV"))
+    totals = fused_totals(x, zc_eps, ssc_eps, max_abs)
+    if totals is None:
+        x = np.asarray(check_emg_values(x, "emg_uV", max_abs=max_abs), dtype=np.float64)
+        totals = segment_totals(x, keys, zc_eps, ssc_eps)
+    return totals, x.shape[0]
 
 
 def _as_emg(emg_uV: npt.ArrayLike, min_samples: int, samples_per_window: int | None = None) -> np.ndarray:
@@ -206,15 +273,19 @@ def segment_features(
     emg_uV: npt.ArrayLike,
     names: str | Iterable[str] = DEFAULT_FEATURES,
     *,
-    zc_eps_uV: float = ZC_EPS_UV,
-    ssc_eps_uV: float = SSC_EPS_UV,
+    zc_eps_uV: Eps = ZC_EPS_UV,
+    ssc_eps_uV: Eps = SSC_EPS_UV,
+    max_abs: float = MAX_EMG_ABS,
 ) -> np.ndarray:
     """Features of one whole segment.
 
     Args:
-        emg_uV: (N, C) sEMG of the segment, µV, N ≥ 2.
+        emg_uV: (N, C) sEMG of the segment, µV, N ≥ 2, in any integer or real dtype (int16 counts and
+            float32 are read as stored, in one compiled pass: :func:`him.emg.feature_sums.fused_totals`).
         names: feature names from :data:`FEATURES`, in output order.
-        zc_eps_uV, ssc_eps_uV: thresholds ε of ZC and SSC, µV (see the module docstring).
+        zc_eps_uV, ssc_eps_uV: thresholds ε of ZC and SSC, µV, one for all channels or a (C,) array
+            (see the module docstring).
+        max_abs: samples beyond ±``max_abs`` are refused (1e100 by default).
 
     Returns:
         (C · len(names),) float64, feature-major (labels from :func:`feature_names`).
@@ -227,10 +298,10 @@ def segment_features(
     """
     feats = _resolve(names)
     zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
-    x = _as_emg(emg_uV, min_samples=2)
-    totals = segment_totals(x, {f.term for f in feats}, zc_eps, ssc_eps)
-    out = [f.finish(totals[f.term], x.shape[0]) for f in feats]
-    return np.concatenate(out)
+    if not (type(max_abs) is float and 0.0 < max_abs <= MAX_EMG_ABS):
+        max_abs = check_real(max_abs, "max_abs", low=0.0, low_open=True, high=MAX_EMG_ABS)
+    totals, n = _totals(emg_uV, {f.term for f in feats}, zc_eps, ssc_eps, max_abs)
+    return np.concatenate([f.finish(totals[f.term], n) for f in feats])
 
 
 def _window_samples(fs: float, window_s: float, step_s: float) -> tuple[int, int]:
@@ -269,8 +340,8 @@ def window_features(
     step_s: float = 0.05,
     names: str | Iterable[str] = DEFAULT_FEATURES,
     *,
-    zc_eps_uV: float = ZC_EPS_UV,
-    ssc_eps_uV: float = SSC_EPS_UV,
+    zc_eps_uV: Eps = ZC_EPS_UV,
+    ssc_eps_uV: Eps = SSC_EPS_UV,
 ) -> np.ndarray:
     """Features of sliding windows, vectorised over windows and channels.
 
@@ -293,6 +364,7 @@ def window_features(
     zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
     size, _ = _window_samples(fs, window_s, step_s)
     x = _as_emg(emg_uV, min_samples=1, samples_per_window=size)
+    _match_channels(x, (zc_eps, "zc_eps_uV"), (ssc_eps, "ssc_eps_uV"))
     starts = window_starts(x.shape[0], fs, window_s, step_s)
     terms = FeatureTerms(x, zc_eps, ssc_eps)
     sums: dict[str, np.ndarray] = {}

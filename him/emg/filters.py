@@ -195,7 +195,7 @@ class EMGFilter:
         except InvalidInputError:
             self._n_seen += x.shape[0]
             raise
-        x = x.astype(np.float64)
+        x = x.astype(np.float64, copy=False)  # sosfilt writes a new array
         sos = self.design.sos
         if x.shape[0] == 0 or sos.shape[0] == 0:
             self._n_seen += x.shape[0]

@@ -6,19 +6,22 @@ How the paper's equations are read here:
   computed on the same sum signal, so threshold and envelope are the same quantity. The input should be
   free of DC offset (high-pass it first, e.g. with :class:`him.emg.filters.EMGFilter`), or the offsets
   add up in the sum.
-* **Threshold (Eq. 12).** From a rest sample (the first 3 s by default), with ``a = |u|``:
-  ``T = 3·mean(a)`` if ``max(a) > 30·mean(a)`` (a few spikes dominate), else ``T = max(a)/3``; then
-  clipped to the paper's 30–100 µV, read as the range for *one channel's worth* of signal: the sum of
-  ``C`` channels of independent noise grows as ``√C``, so the sum's threshold is clipped to
-  ``[30, 100]·√C`` µV (120–400 µV for 16 channels; for one channel exactly the paper's range). A clip
-  that did not scale would bind for most 16-channel recordings, whose summed rest noise alone reaches
-  80–165 µV in our synthetic data, and flood the rest periods with false segments.
+* **Threshold (Eq. 12).** From a rest sample (the first 3 s of a signal or stream; for a recording
+  with labels, its labelled rest: :mod:`him.emg.calibration`), with ``a = |u|``:
+  ``T = 3·mean(a)`` if ``max(a) > 30·mean(a)`` (a few spikes dominate), else ``T = max(a)/3``; then,
+  for sEMG in µV, clipped to the paper's 30–100 µV, read as the range for *one channel's worth* of
+  signal: the sum of ``C`` channels of independent noise grows as ``√C``, so the sum's threshold is
+  clipped to ``[30, 100]·√C`` µV (120–400 µV for 16 channels; for one channel exactly the paper's
+  range). A clip that did not scale would bind for most 16-channel recordings, whose summed rest noise
+  alone reaches 80–165 µV in our synthetic data, and flood the rest periods with false segments. For
+  counts of unknown unit the clip is relative to the rest's own envelope (``clip_uV="rest"``).
 * **Envelope (Eq. 13).** ``F_p(t) = (1/l) Σ_{i=t−l+1..t} u(i)²`` is a moving power (µV²); it is compared
   with the amplitude threshold as its square root, the moving RMS ``r(t) = sqrt(F_p(t))`` (µV), against
   ``T`` (µV): like with like. Before the stream has ``l`` samples the missing ones count as zeros, as if
   the stream were preceded by silence. ``u`` is rounded to 1/4 µV and the window sums are kept in exact
   int64 arithmetic, so the envelope of a sample does not depend on how the stream was cut into chunks;
-  the rounding error (power 1/192 µV²) is far below any threshold of 30 µV or more.
+  the rounding error (power 1/192 µV²) is far below any threshold of 30 µV or more (or, for counts,
+  below the rest noise of a few counts summed over the channels).
 * **Onset and offset.** A segment opens when ``r > T`` for ``s`` consecutive samples; its ``start`` is
   the first of them, the sample whose entry into the window lifted the power above ``T``. It closes
   when ``r ≤ T`` for ``s`` consecutive samples; if the first of them is ``t'``, the sample that left
@@ -39,43 +42,45 @@ How the paper's equations are read here:
   spike lifts the power for one window but gives a segment of a few samples, and a brief burst of
   tonic activity in rest is not a motion (in-hand motions last seconds).
 
-:class:`Segmenter` is the one implementation; :func:`segment` runs it over a whole recording, so offline
-and streaming give identical segments.
+:class:`Segmenter` (:mod:`him.emg.segmenter`) is the one implementation; :func:`segment` runs it over a
+whole (n, C) signal and :func:`segment_sum` over a channel sum already formed, so offline and streaming
+give identical segments. The threshold is calibrated by :func:`calibrate_threshold` on the first
+``calibration_s``; how it is clipped in µV and in counts of unknown unit, and how it is calibrated from
+the rest labels of a recording (:func:`him.recognition.trials.segment_recording`), is documented in
+:mod:`him.emg.calibration`.
+
+**The channel sum first.** Eq. 13 needs only the channel sum ``u``, and a linear filter of the sum is
+the sum of the filtered channels, so a recording is summed first (for int16 counts exactly, see
+:func:`sum_counts`) and only the one sum signal is high-passed: one pass over the stored samples
+instead of a filter per channel. The segments equal those of the per-channel path up to float64
+rounding of the filter, which moves the envelope by far less than its 1/4 µV resolution.
 """
 
 from __future__ import annotations
 
-import logging
-from typing import NamedTuple
-
 import numpy as np
 import numpy.typing as npt
 
-from him._validation import (
-    MAX_EMG_CHANNELS,
-    check_emg,
-    check_emg_shape,
-    check_emg_values,
-    check_positive,
-    check_real,
-    check_sampling_rate,
-)
+from him._validation import check_emg, check_positive, check_sampling_rate
 from him.emg.envelope import (
     CALIBRATION_S,
-    MAX_WINDOW_SAMPLES,
+    REST_CLIP,
     THRESHOLD_RANGE_UV,
-    MovingPower,
     calibrate_threshold,
     check_clip_range,
-    check_sum_signal,
+    clip_threshold,
     duration_samples,
+    eq12_threshold,
     moving_rms,
+    rest_envelope,
     sum_channels,
 )
+from him.emg.segmenter import Segment, Segmenter, SegmentEvent, check_durations
 from him.errors import InvalidInputError
 
 __all__ = [
     "CALIBRATION_S",
+    "REST_CLIP",
     "THRESHOLD_RANGE_UV",
     "Segment",
     "SegmentEvent",
@@ -83,221 +88,12 @@ __all__ = [
     "calibrate_threshold",
     "moving_rms",
     "segment",
+    "segment_sum",
+    "sum_counts",
 ]
 
-logger = logging.getLogger(__name__)
-
-MAX_DURATION_S = 1e6
-"""Longest ``hold_s`` and ``min_duration_s`` accepted, s (11.6 days)."""
-
-
-class Segment(NamedTuple):
-    """One motion segment of a recording or stream.
-
-    Attributes:
-        start: first sample of the segment (index in the whole stream).
-        stop: one past its last sample (exclusive).
-        peak: highest moving RMS of the sum signal while the segment was open, µV.
-    """
-
-    start: int
-    stop: int
-    peak: float
-
-
-class SegmentEvent(NamedTuple):
-    """What :meth:`Segmenter.update` reports.
-
-    Attributes:
-        kind: ``"onset"`` (a segment opened; ``segment.stop`` is one past the sample that confirmed it
-            and ``segment.peak`` the envelope there), ``"segment"`` (a segment closed and passed the
-            tests) or ``"rejected"`` (it closed and failed one; ``reason`` says which).
-        segment: the segment.
-        reason: why it was rejected; empty otherwise.
-    """
-
-    kind: str
-    segment: Segment
-    reason: str = ""
-
-
-class Segmenter:
-    """Streaming motion segmenter (Eq. 12–15); state is carried between chunks.
-
-    Args:
-        fs: sampling rate, Hz (1 Hz – 1 MHz).
-        threshold_uV: threshold T on the moving RMS of the channel sum, µV (from
-            :func:`calibrate_threshold`, or see :meth:`from_rest`).
-        window_s: window ``l`` of the moving power, s (0.05 s = 200 samples at 4 kHz).
-        hold_s: run ``s`` of consecutive samples above (below) T that opens (closes) a segment, s
-            (0.0125 s = 50 samples at 4 kHz).
-        min_duration_s: shorter segments are rejected, s.
-        wave_ratio: wave criterion, in (0, 1]; see the module docstring (1 disables it).
-        n_channels: the stream's channel count (1–256). Without it the first chunk fixes the count; a
-            chunk's shape cannot tell a short chunk of many channels from a transposed one, so passing
-            the electrode count is the sure guard against a channels-first chunk.
-
-    Feed chunks of (n, C) µV to :meth:`update`, end the stream with :meth:`finish`. Attributes
-    ``window``, ``hold`` and ``min_samples`` are the durations in samples.
-
-    **Stream clock.** Segment indices count samples from the start of the stream: every sample of every
-    chunk of the stream's shape, including a chunk that :meth:`update` refuses for its *values* (a
-    non-finite sample, one beyond ±1e100, or a channel sum beyond ±1e6 µV). Such a chunk is a gap in the
-    signal: :meth:`update` raises :class:`InvalidInputError`, and the segmenter goes on as if the
-    chunk had been quiet samples (zeros) — the envelope decays through the gap, so a gap of at least
-    ``window + hold`` samples ends an open segment, a shorter one may not — and the events the gap
-    brings are returned by the next :meth:`update` or :meth:`finish`. A chunk refused for its shape,
-    dtype or channel count is not part of the stream and leaves the clock where it was.
-    """
-
-    def __init__(
-        self,
-        fs: float,
-        threshold_uV: float,
-        *,
-        window_s: float = 0.05,
-        hold_s: float = 0.0125,
-        min_duration_s: float = 0.3,
-        wave_ratio: float = 0.5,
-        n_channels: int | None = None,
-    ) -> None:
-        self.fs = check_sampling_rate(fs)
-        self.threshold_uV = check_positive(threshold_uV, "threshold_uV")
-        self.window, self.hold, self.min_samples, self.wave_ratio = _check_durations(
-            self.fs, window_s, hold_s, min_duration_s, wave_ratio
-        )
-        if n_channels is not None and (
-            isinstance(n_channels, bool)
-            or not isinstance(n_channels, (int, np.integer))
-            or not 1 <= n_channels <= MAX_EMG_CHANNELS
-        ):
-            raise InvalidInputError(
-                f"n_channels must be None or an integer in 1–{MAX_EMG_CHANNELS}, got {n_channels!r}"
-            )
-        self.n_channels = None if n_channels is None else int(n_channels)
-        self._power = MovingPower(self.window)
-        self.reset()
-
-    @classmethod
-    def from_rest(cls, rest_sample_uV: npt.ArrayLike, fs: float, **kwargs: float) -> Segmenter:
-        """A segmenter whose threshold comes from :func:`calibrate_threshold` on ``rest_sample_uV``.
-
-        ``kwargs`` are those of :class:`Segmenter`; ``n_channels`` defaults to the rest sample's.
-        """
-        threshold = calibrate_threshold(rest_sample_uV, fs)
-        kwargs.setdefault("n_channels", np.shape(rest_sample_uV)[1])
-        return cls(fs, threshold, **kwargs)
-
-    def reset(self) -> None:
-        """Forget the stream: the next chunk starts a new one at sample 0."""
-        self._power.reset()
-        self._n_seen = 0
-        self._n_channels: int | None = self.n_channels
-        self._pending: list[SegmentEvent] = []  # events of a refused chunk, returned by the next call
-        self._run_above: bool | None = None
-        self._run_start = 0
-        self._active = False
-        self._seg_start = 0
-        self._peak = 0.0
-        self._baseline = np.inf  # lowest full-window envelope while idle since the last segment
-        self._seg_baseline = np.inf
-
-    def _idle(self, r: np.ndarray, lo: int, hi: int, t0: int) -> None:
-        lo = max(lo, self.window - 1 - t0)
-        if hi > lo:
-            self._baseline = min(self._baseline, float(r[lo:hi].min()))
-
-    def _close(self, stop: int) -> SegmentEvent:
-        seg = Segment(self._seg_start, stop, self._peak)
-        b, t = self._seg_baseline, self.threshold_uV
-        reason = ""
-        if stop - seg.start < self.min_samples:
-            reason = f"shorter than min_duration_s: {stop - seg.start} < {self.min_samples} samples"
-        elif np.isfinite(b) and t - b > self.wave_ratio * (seg.peak - b):
-            reason = (
-                f"fails the wave criterion: peak {seg.peak:.1f} µV does not rise enough above baseline "
-                f"{b:.1f} µV for threshold {t:.1f} µV (wave_ratio {self.wave_ratio})"
-            )
-        self._active = False
-        self._baseline = np.inf
-        if reason:
-            logger.debug("segment %s rejected: %s", seg, reason)
-            return SegmentEvent("rejected", seg, reason)
-        return SegmentEvent("segment", seg)
-
-    def update(self, chunk_uV: npt.ArrayLike) -> list[SegmentEvent]:
-        """Process the next (n, C) samples, µV; return the onsets and closed segments they brought.
-
-        Also returns, first, the events of a chunk refused by the previous call (see the class
-        docstring: its samples count as quiet ones).
-
-        Raises:
-            InvalidInputError: wrong shape or dtype, more than 256 channels, a channel count that
-                differs from the stream's, a non-finite sample (named by sample and channel) or an
-                implausible amplitude. In the last two cases the chunk's samples still count on the
-                stream's clock.
-        """
-        x = check_emg_shape(chunk_uV, "chunk_uV", stream=True, stream_channels=self._n_channels)
-        self._n_channels = x.shape[1]
-        t0 = self._n_seen
-        try:
-            check_emg_values(x, "chunk_uV", offset=t0)
-            u = sum_channels(x) if x.shape[0] else np.zeros(0)
-            check_sum_signal(u, t0)
-        except InvalidInputError:
-            self._pending += self._advance(np.zeros(x.shape[0]))
-            raise
-        events, self._pending = self._pending + self._advance(u), []
-        return events
-
-    def _advance(self, u: np.ndarray) -> list[SegmentEvent]:
-        """Run the state machine over the next samples ``u`` (n,) µV of the channel sum."""
-        n, t0 = u.shape[0], self._n_seen
-        if n == 0:
-            return []
-        r = self._power.rms(u, t0)
-        above = r > self.threshold_uV
-        change = np.empty(n, dtype=np.bool_)
-        change[0] = self._run_above is None or bool(above[0]) != self._run_above
-        np.not_equal(above[1:], above[:-1], out=change[1:])
-        index = np.arange(t0, t0 + n)
-        run_start = np.maximum.accumulate(np.where(change, index, self._run_start))
-        confirmed = np.flatnonzero(index - run_start + 1 == self.hold)
-        events: list[SegmentEvent] = []
-        pos = 0  # first sample of this chunk not yet folded into the peak or the baseline
-        for p in confirmed:
-            if above[p] and not self._active:
-                self._idle(r, pos, p, t0)
-                self._active, self._seg_start = True, int(run_start[p])
-                self._peak, self._seg_baseline = float(r[p]), self._baseline
-                events.append(SegmentEvent("onset", Segment(self._seg_start, t0 + int(p) + 1, self._peak)))
-                pos = int(p) + 1
-            elif not above[p] and self._active:
-                if p > pos:
-                    self._peak = max(self._peak, float(r[pos:p].max()))
-                events.append(self._close(max(int(run_start[p]) - self.window + 1, self._seg_start + 1)))
-                pos = int(p)
-        if self._active:
-            if pos < n:
-                self._peak = max(self._peak, float(r[pos:].max()))
-        else:
-            self._idle(r, pos, n, t0)
-        self._run_above, self._run_start = bool(above[-1]), int(run_start[-1])
-        self._n_seen += n
-        return events
-
-    def finish(self) -> list[SegmentEvent]:
-        """End the stream: close an open segment (at the start of a pending sub-threshold run, or at
-        the last sample) and reset, ready for a new stream; returns the events of a refused last chunk too."""
-        events = self._pending
-        if self._active:
-            if self._run_above is False:
-                stop = max(self._run_start - self.window + 1, self._seg_start + 1)
-            else:
-                stop = self._n_seen
-            events.append(self._close(stop))
-        self.reset()
-        return events
+_SUM_BLOCK_ROWS = 1 << 14
+"""Rows per block of :func:`sum_counts` (16 channels: 512 KB of float32, within the L2 cache)."""
 
 
 def segment(
@@ -306,7 +102,7 @@ def segment(
     *,
     threshold_uV: float | None = None,
     calibration_s: float = CALIBRATION_S,
-    clip_uV: tuple[float, float] | None = THRESHOLD_RANGE_UV,
+    clip_uV: tuple[float, float] | str | None = THRESHOLD_RANGE_UV,
     window_s: float = 0.05,
     hold_s: float = 0.0125,
     min_duration_s: float = 0.3,
@@ -315,12 +111,15 @@ def segment(
     """Segments of a whole recording, by the same :class:`Segmenter` that serves streams.
 
     Args:
-        emg_uV: (n, C) sEMG, µV.
+        emg_uV: (n, C) sEMG, µV (or counts, with ``clip_uV="rest"``).
         fs: sampling rate, Hz.
         threshold_uV: threshold T, µV; by default :func:`calibrate_threshold` on the first
             ``calibration_s`` seconds, which must then be rest.
-        clip_uV: the per-channel clip of the calibrated threshold (the paper's 30–100 µV); ``None``
-            leaves Eq. 12 unclipped — for signals not in µV, such as raw counts of a consumer armband.
+        calibration_s: length of that rest sample, s.
+        clip_uV: the per-channel clip of the calibrated threshold (the paper's 30–100 µV), for sEMG in
+            µV; ``"rest"`` clips it to percentiles of the rest's own envelope, for signals of unknown
+            unit such as the raw counts of a consumer armband (:mod:`him.emg.calibration`); ``None``
+            leaves Eq. 12 unclipped.
         window_s, hold_s, min_duration_s, wave_ratio: as in :class:`Segmenter`.
 
     Returns:
@@ -333,7 +132,7 @@ def segment(
             which no threshold can be calibrated (see :func:`calibrate_threshold`).
     """
     fs = check_sampling_rate(fs)
-    _check_durations(fs, window_s, hold_s, min_duration_s, wave_ratio)
+    check_durations(fs, window_s, hold_s, min_duration_s, wave_ratio)
     if threshold_uV is not None:
         threshold_uV = check_positive(threshold_uV, "threshold_uV")
     else:
@@ -346,7 +145,9 @@ def segment(
                 f"emg_uV has {x.shape[0]} samples; calibrating the threshold needs at least 2 "
                 "(or pass threshold_uV)"
             )
-        threshold_uV = calibrate_threshold(x, fs, duration_s=calibration_s, clip_uV=clip_uV)
+        threshold_uV = calibrate_threshold(
+            x, fs, duration_s=calibration_s, clip_uV=clip_uV, window_s=window_s
+        )
     segmenter = Segmenter(
         fs,
         threshold_uV,
@@ -360,17 +161,88 @@ def segment(
     return [e.segment for e in events if e.kind == "segment"]
 
 
-def _check_durations(
-    fs: float, window_s: object, hold_s: object, min_duration_s: object, wave_ratio: object
-) -> tuple[int, int, int, float]:
-    """The segmenter's window, hold and minimum duration in samples, and its wave ratio; or raise."""
-    window = duration_samples(check_positive(window_s, "window_s"), fs)
-    if window > MAX_WINDOW_SAMPLES:
-        raise InvalidInputError(f"window_s is {window} samples; at most {MAX_WINDOW_SAMPLES} are supported")
-    hold_s = check_real(hold_s, "hold_s", low=0.0, low_open=True, high=MAX_DURATION_S, unit="s")
-    min_duration_s = check_real(min_duration_s, "min_duration_s", low=0.0, high=MAX_DURATION_S, unit="s")
-    try:
-        ratio = check_real(wave_ratio, "wave_ratio", low=0.0, low_open=True, high=1.0)
-    except InvalidInputError:
-        raise InvalidInputError(f"wave_ratio must be in (0, 1], got {wave_ratio!r}") from None
-    return window, duration_samples(hold_s, fs), int(min_duration_s * fs + 0.5), ratio
+def segment_sum(
+    u: npt.ArrayLike,
+    fs: float,
+    n_channels: int,
+    *,
+    threshold_uV: float | None = None,
+    calibration_s: float = CALIBRATION_S,
+    clip_uV: tuple[float, float] | str | None = THRESHOLD_RANGE_UV,
+    window_s: float = 0.05,
+    hold_s: float = 0.0125,
+    min_duration_s: float = 0.3,
+    wave_ratio: float = 0.5,
+) -> list[Segment]:
+    """:func:`segment` of a signal given as its channel sum: the fast path for whole recordings.
+
+    Args:
+        u: (n,) channel sum of the (high-passed) sEMG, µV (or counts).
+        fs: sampling rate, Hz.
+        n_channels: channels in the sum (the √C of the paper's clip).
+        threshold_uV, calibration_s, clip_uV, window_s, hold_s, min_duration_s, wave_ratio: as in
+            :func:`segment`; the default threshold is Eq. 12 on the first ``calibration_s`` of ``u``.
+
+    Returns:
+        The segments :func:`segment` finds on an (n, C) signal whose channel sum is ``u``.
+
+    Raises:
+        InvalidInputError: as :func:`segment`; ``u`` not 1-D real, or non-finite.
+    """
+    fs = check_sampling_rate(fs)
+    check_durations(fs, window_s, hold_s, min_duration_s, wave_ratio)
+    if threshold_uV is not None:
+        threshold_uV = check_positive(threshold_uV, "threshold_uV")
+    else:
+        check_positive(calibration_s, "calibration_s")
+        check_clip_range(clip_uV)
+    s = np.asarray(u)
+    if s.ndim != 1 or s.dtype.kind not in "iuf":
+        raise InvalidInputError(f"u must be the (n,) channel sum, got {s.dtype} of shape {s.shape}")
+    s = s.astype(np.float64, copy=False)
+    if threshold_uV is None:
+        n = min(s.shape[0], duration_samples(calibration_s, fs))
+        if n < 2:
+            raise InvalidInputError(
+                f"u has {s.shape[0]} samples; calibrating the threshold needs at least 2 "
+                "(or pass threshold_uV)"
+            )
+        if not np.isfinite(s[:n]).all():
+            i = int(np.flatnonzero(~np.isfinite(s[:n]))[0])
+            raise InvalidInputError(f"u is {s[i]} at sample {i}; the channel sum must be finite")
+        a = np.abs(s[:n])
+        env = rest_envelope(s[:n], duration_samples(window_s, fs)) if clip_uV == REST_CLIP else None
+        threshold_uV = clip_threshold(
+            eq12_threshold(a), n_channels, clip_uV, env, peak=float(a.max()), sample=f"first {n} samples"
+        )
+    segmenter = Segmenter(
+        fs,
+        threshold_uV,
+        window_s=window_s,
+        hold_s=hold_s,
+        min_duration_s=min_duration_s,
+        wave_ratio=wave_ratio,
+    )
+    events = segmenter.update_sum(s) + segmenter.finish()
+    return [e.segment for e in events if e.kind == "segment"]
+
+
+def sum_counts(emg: np.ndarray) -> np.ndarray:
+    """Exact channel sum (n,) float64 of integer sEMG ``emg`` (n, C) of at most 16 bits, in one pass.
+
+    Blocks of rows are converted to float32 and multiplied by a vector of ones: every partial sum is an
+    integer below 2**24 for up to 512 channels of int16, so float32 adds them exactly, in any order.
+    Other dtypes are summed channel by channel in float64 (:func:`him.emg.envelope.sum_channels`).
+    """
+    x = np.asarray(emg)
+    if x.dtype.kind not in "iu" or x.dtype.itemsize > 2 or x.ndim != 2 or x.shape[1] > 512:
+        return sum_channels(x)
+    n = x.shape[0]
+    out = np.empty(n, dtype=np.float64)
+    ones = np.ones(x.shape[1], dtype=np.float32)
+    block = np.empty((min(n, _SUM_BLOCK_ROWS), x.shape[1]), dtype=np.float32)
+    for a in range(0, n, _SUM_BLOCK_ROWS):
+        b = min(n, a + _SUM_BLOCK_ROWS)
+        np.copyto(block[: b - a], x[a:b], casting="unsafe")
+        out[a:b] = block[: b - a] @ ones
+    return out

@@ -24,6 +24,20 @@ Definitions used by :func:`evaluate_segmentation` (all intervals are half-open s
 
 :func:`ground_truth_from_labels` turns per-sample labels (e.g. the Myo recordings' 5 s rest/gesture
 alternation) into the trial table this scoring needs.
+
+**Cue-based labels** (:func:`evaluate_cued_segmentation`). Where the labels follow a cue (the Myo
+protocol: rest and gesture alternate every 5 s on a prompt), the movement lags its label by a reaction
+time of 0.2–0.5 s and ends up to as much after the label does, so onset and offset errors say more
+about the person than about the segmenter. The criterion used for such data:
+
+* each gesture block (a run of one non-rest label) is taken as ``[start, stop + lag_s)``, ``lag_s`` =
+  :data:`CUE_LAG_S` = 0.5 s (clipped to the next block);
+* a block is **detected** when a segment overlaps it by at least ``min_overlap_s`` =
+  :data:`MIN_OVERLAP_S` = 0.5 s (a tenth of a 5 s block, longer than any reaction time), matched one
+  to one (greedy by overlap, as above), so that a segment spanning two blocks detects one of them;
+* a **false** segment overlaps no block; ``false_rest_fraction`` is the share of the rest-labelled
+  samples that false segments cover, and ``busy_rest_fraction`` the share of the rest outside the
+  blocks covered by any segment (segments that run on into the rest count there too).
 """
 
 from __future__ import annotations
@@ -34,11 +48,24 @@ from typing import NamedTuple
 import numpy as np
 import numpy.typing as npt
 
-from him._validation import check_positive
+from him._validation import check_positive, check_real
 from him.errors import InvalidInputError
 from him.motions import REST_LABEL
 
-__all__ = ["SegmentationScore", "evaluate_segmentation", "ground_truth_from_labels"]
+__all__ = [
+    "CUE_LAG_S",
+    "MIN_OVERLAP_S",
+    "CuedScore",
+    "SegmentationScore",
+    "evaluate_cued_segmentation",
+    "evaluate_segmentation",
+    "ground_truth_from_labels",
+]
+
+CUE_LAG_S = 0.5
+"""Lag of a movement behind its cue-based label that :func:`evaluate_cued_segmentation` allows, s."""
+MIN_OVERLAP_S = 0.5
+"""Overlap with a gesture block by which a segment detects it in :func:`evaluate_cued_segmentation`, s."""
 
 
 class SegmentationScore(NamedTuple):
@@ -264,4 +291,99 @@ def evaluate_segmentation(
         rest_s=rest_s,
         n_split=int((per_tri > 1).sum()),
         n_merged=int((per_seg > 1).sum()),
+    )
+
+
+class CuedScore(NamedTuple):
+    """Scores of a segmentation against cue-based labels (criterion in the module docstring).
+
+    Attributes:
+        n_blocks: gesture blocks (runs of one non-rest label).
+        n_segments: segments.
+        n_detected: blocks matched one to one to a segment overlapping them by ``min_overlap_s``.
+        detection_rate: ``n_detected / n_blocks`` (NaN without blocks).
+        n_false: segments that overlap no block (extended by ``lag_s``).
+        n_merged: segments that overlap more than one block.
+        rest_samples: rest-labelled samples.
+        false_rest_samples: rest-labelled samples covered by false segments.
+        false_rest_fraction: ``false_rest_samples / rest_samples`` (NaN without rest).
+        busy_rest_fraction: share of the rest outside the extended blocks covered by any segment.
+    """
+
+    n_blocks: int
+    n_segments: int
+    n_detected: int
+    detection_rate: float
+    n_false: int
+    n_merged: int
+    rest_samples: int
+    false_rest_samples: int
+    false_rest_fraction: float
+    busy_rest_fraction: float
+
+
+def evaluate_cued_segmentation(
+    segments: Sequence[object] | npt.ArrayLike,
+    labels: npt.ArrayLike,
+    fs: float,
+    *,
+    lag_s: float = CUE_LAG_S,
+    min_overlap_s: float = MIN_OVERLAP_S,
+    rest_label: int = REST_LABEL,
+) -> CuedScore:
+    """Score segments against per-sample cue-based labels (criterion in the module docstring).
+
+    Args:
+        segments: detected segments in time order, non-overlapping (as :func:`evaluate_segmentation`).
+        labels: (n_samples,) integer label per sample, ``rest_label`` at rest.
+        fs: sampling rate, Hz.
+        lag_s: lag allowed after each block's end, s.
+        min_overlap_s: overlap with a block that detects it, s.
+        rest_label: the label of rest.
+
+    Raises:
+        InvalidInputError: as :func:`evaluate_segmentation`; a negative ``lag_s`` or ``min_overlap_s``.
+    """
+    fs = check_positive(fs, "fs")
+    lab = _labels(labels)
+    n = lab.shape[0]
+    lag = int(check_real(lag_s, "lag_s", low=0.0, unit="s") * fs + 0.5)
+    min_overlap = max(1, int(check_real(min_overlap_s, "min_overlap_s", low=0.0, unit="s") * fs + 0.5))
+    seg = _intervals(segments, "segments", n)
+    blocks = ground_truth_from_labels(lab, rest_label=rest_label)
+    ext = blocks.copy()
+    limit = np.append(blocks[1:, 0], n)
+    ext[:, 1] = np.minimum(blocks[:, 1] + lag, limit)
+    s_idx, t_idx, overlap = _overlap_pairs(seg, ext)
+    strong = overlap >= min_overlap
+    matched = _greedy_match(s_idx[strong], t_idx[strong], overlap[strong], seg.shape[0], ext.shape[0])
+    per_seg = np.bincount(s_idx, minlength=seg.shape[0])
+    false = per_seg == 0
+    rest = lab == rest_label
+    covered = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(covered, seg[false, 0], 1)
+    np.add.at(covered, seg[false, 1], -1)
+    false_cover = np.cumsum(covered[:-1]) > 0
+    any_cover = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(any_cover, seg[:, 0], 1)
+    np.add.at(any_cover, seg[:, 1], -1)
+    inside = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(inside, ext[:, 0], 1)
+    np.add.at(inside, ext[:, 1], -1)
+    outside_rest = rest & (np.cumsum(inside[:-1]) == 0)
+    n_rest, n_out = int(rest.sum()), int(outside_rest.sum())
+    false_rest = int((false_cover & rest).sum())
+    busy = int(((np.cumsum(any_cover[:-1]) > 0) & outside_rest).sum())
+    n_det = int((matched >= 0).sum())
+    return CuedScore(
+        n_blocks=int(blocks.shape[0]),
+        n_segments=int(seg.shape[0]),
+        n_detected=n_det,
+        detection_rate=n_det / blocks.shape[0] if blocks.shape[0] else float("nan"),
+        n_false=int(false.sum()),
+        n_merged=int((per_seg > 1).sum()),
+        rest_samples=n_rest,
+        false_rest_samples=false_rest,
+        false_rest_fraction=false_rest / n_rest if n_rest else float("nan"),
+        busy_rest_fraction=busy / n_out if n_out else float("nan"),
     )

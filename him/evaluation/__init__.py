@@ -1,17 +1,26 @@
-"""The paper's evaluation: protocols (within-subject, leave one subject out), results, the report and
-its figures."""
+"""The paper's evaluation: protocols (within-subject, leave one subject out, cross-session), trial and
+window modes, results with confidence intervals, the report and its figures."""
 
 from him.evaluation.experiment import run_experiment
+from him.evaluation.export import result_json
+from him.evaluation.intervals import Interval, cluster_bootstrap_interval, wilson_interval
+from him.evaluation.protocols import Fold, protocol_folds, within_splits
 from him.evaluation.report import (
     PAPER_ACCURACY,
     PAPER_PROCESSING_S,
     check_report_target,
+    format_accuracy,
+    paper_accuracy,
     render_markdown,
     write_report,
 )
 from him.evaluation.results import (
+    DEFAULT_PROTOCOLS,
     PAPER_SPLITS,
     PROTOCOLS,
+    SESSION_PAIRS,
+    AccuracyInterval,
+    Decisions,
     ExperimentConfig,
     ExperimentResult,
     FoldRecord,
@@ -19,20 +28,36 @@ from him.evaluation.results import (
     Timing,
     TrialTable,
 )
+from him.evaluation.windows import causal_vote, check_windows_fit
 
 __all__ = [
+    "DEFAULT_PROTOCOLS",
     "PAPER_ACCURACY",
     "PAPER_PROCESSING_S",
     "PAPER_SPLITS",
     "PROTOCOLS",
+    "SESSION_PAIRS",
+    "AccuracyInterval",
+    "Decisions",
     "ExperimentConfig",
     "ExperimentResult",
+    "Fold",
     "FoldRecord",
+    "Interval",
     "OrderResult",
     "Timing",
     "TrialTable",
+    "causal_vote",
     "check_report_target",
+    "check_windows_fit",
+    "cluster_bootstrap_interval",
+    "format_accuracy",
+    "paper_accuracy",
+    "protocol_folds",
     "render_markdown",
+    "result_json",
     "run_experiment",
+    "wilson_interval",
+    "within_splits",
     "write_report",
 ]

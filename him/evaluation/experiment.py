@@ -1,35 +1,40 @@
-"""The paper's evaluation protocol (Section 5) on a data set, and a harder cross-subject test.
+"""The paper's evaluation (Section 5) on a data set, a harder cross-subject test and a cross-session test.
 
-Protocols (:data:`PROTOCOLS`):
+Protocols (:data:`PROTOCOLS`, folds over trials in :mod:`him.evaluation.protocols`): ``within`` (the
+paper's within-subject stratified k-fold CV), ``loso`` (leave one subject out) and ``cross-session``
+(train on a subject's first session, test on each later one; or every ordered pair of sessions). The
+fold counts and the sessions are checked once the trials are read, before any feature is computed.
 
-* ``within`` — the paper's: for each subject, stratified k-fold cross-validation over that subject's
-  trials (shuffled with ``random_state``; k = ``n_splits``, the paper's 5); every trial is predicted
-  once, by a model that never saw it but saw the same subject's other repetitions. Each fold needs a
-  trial of every motion, so k is at most the fewest trials any subject has of any motion: an explicit
-  ``n_splits`` above that is refused (the message names the subject, the motion, its count and the
-  largest k that fits), and ``n_splits=None`` takes min(5, that count): with 2 repetitions per motion,
-  as in the ``mini`` preset, 2 folds, each holding out one trial of every motion. Both checks run
-  once the trials are read, before any feature is computed.
-* ``loso`` — leave one subject out: train on all other subjects, test on the held-out one.
+Modes: ``trial`` (the paper's) decides once per trial, from its whole-trial features; ``window``
+decides once per sliding window of each test trial (``window_s``, ``step_s``), after a causal majority
+vote over the last ``vote`` windows of the same trial (:mod:`him.evaluation.windows`). A window longer
+than the shortest trial is refused, naming that trial.
 
-Per fold and modality (``hybrid``, ``semg``, ``kinect``) the features of the training trials are
-standardised and each classifier is fitted. OvO, DAG and ADAG share **one** RBF SVC fit per fold: OvO is
-its own ``predict`` (libsvm voting), DAG and ADAG evaluate their graphs on its pairwise decision values
-(:meth:`~him.classify.ADAGClassifier.from_svc`); the training time of that SVC is charged to each of
-the three. OvR, KNN (k = 5) and FCM are fitted separately.
+Per fold and modality (``hybrid``, ``semg``, ``kinect``) the features of the training trials (windows)
+are standardised and each classifier is fitted. OvO, DAG and ADAG share **one** RBF SVC fit per fold:
+OvO is its own ``predict`` (libsvm voting), DAG and ADAG evaluate their graphs on its pairwise decision
+values (:meth:`~him.classify.ADAGClassifier.from_svc`); the training time of that SVC is charged to each
+of the three. OvR, KNN (k = 5), FCM (the paper's, unsupervised), ``fcm_seeded`` (one cluster per class,
+seeded at its mean) and LDA are fitted separately. Folds with the same training trials share one fit
+(cross-session ``first``: a subject's model of session 1 tests each later session); its training time is
+charged to the first of them.
 
 Hyper-parameters: ``C = 1`` and ``gamma = "scale"`` (1 / n_features on standardised features) unless
 ``grid_search=True``, which runs :func:`him.classify.grid_search` (the paper's C = 2^-5…2^5 grid and its
-refinement, five-fold CV) on each training fold of the SVM methods — inside the fold, so the test trials
-never influence (C, γ). It is off by default because it multiplies the run time by about a hundred.
+refinement, five-fold CV, fewer folds when a motion has fewer training trials) on each training fold of
+the SVM methods — inside the fold, so the test trials never influence (C, γ). In window mode the inner
+folds are grouped by trial (the trial of each window is its group): overlapping windows of one trial on
+both sides of an inner split would reward the kernel that memorises trials. The search is off by
+default because it multiplies the run time by about a hundred.
 
-Features do not depend on the training data (only the scaler does), so every trial's sEMG and Kinect
-features are computed once, timed, and sliced per fold. Node-order sensitivity (DAG vs ADAG over
-``n_orders`` random node orders, :func:`him.classify.order_sensitivity`) is measured on the hybrid
-(else the first) modality's shared SVC of every fold; the accuracies of one order are pooled over folds.
+Features do not depend on the training data (only the scaler does), so every trial's (window's) sEMG
+and Kinect features are computed once, timed, and sliced per fold. Node-order sensitivity (DAG vs ADAG
+over ``n_orders`` random node orders, :func:`him.classify.order_sensitivity`) is measured on the hybrid
+(else the first) modality's shared SVC of every fold, per window without the vote in window mode; the
+accuracies of one order are pooled over folds.
 
-:class:`ExperimentResult` keeps every fold's test indices and predictions; confusion matrices, per-motion,
-per-subject and per-method rates are derived from them.
+:class:`ExperimentResult` keeps every fold's decisions; confusion matrices, per-motion, per-subject and
+per-method rates and their confidence intervals are derived from them.
 """
 
 from __future__ import annotations
@@ -38,20 +43,25 @@ import dataclasses
 import logging
 import os
 import time
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from joblib import Parallel, delayed
-from sklearn.model_selection import StratifiedKFold
 from sklearn.preprocessing import StandardScaler
 from tqdm.auto import tqdm
 
 from him.classify import ADAGClassifier, DAGClassifier, grid_search, make_ovo, order_sensitivity
-from him.data import Dataset, open_dataset
-from him.emg.filters import filter_emg
-from him.emg.segmentation import segment
+from him.data import Dataset, Recording, open_dataset
 from him.errors import InvalidInputError
+from him.evaluation.protocols import (
+    Fold,
+    check_grid_search,
+    check_tuning_folds,
+    protocol_folds,
+    within_splits,
+)
 from him.evaluation.results import (
-    PAPER_SPLITS,
     PROTOCOLS,
     ExperimentConfig,
     ExperimentResult,
@@ -59,13 +69,16 @@ from him.evaluation.results import (
     Timing,
     TrialTable,
 )
+from him.evaluation.windows import causal_vote, check_windows_fit
 from him.recognition.features import (
     TrialData,
     emg_trial_features,
     kinect_trial_features,
     trials_from_recording,
+    window_matrix,
 )
 from him.recognition.recognizer import classifier_for
+from him.recognition.trials import segment_recording
 
 __all__ = [
     "PROTOCOLS",
@@ -84,9 +97,27 @@ _SHARED = ("adag", "dag", "ovo")
 _SVM = (*_SHARED, "ovr")  # the classifiers the grid search tunes
 
 
+class _Recordings:
+    """Recordings held in memory, read as a :class:`~him.data.Dataset` reads its files."""
+
+    def __init__(self, recordings: Sequence[Recording]) -> None:
+        bad = [i for i, r in enumerate(recordings) if not isinstance(r, Recording)]
+        if bad:
+            got = type(recordings[bad[0]]).__name__
+            raise InvalidInputError(f"recordings[{bad[0]}] is a {got}, expected a him.data.Recording")
+        self._recordings = list(recordings)
+
+    def __len__(self) -> int:
+        return len(self._recordings)
+
+    def read(self, i: int, *, load_frames: bool = True) -> Recording:
+        rec = self._recordings[i]
+        return rec if load_frames or rec.depth is None else dataclasses.replace(rec, depth=None, rgb=None)
+
+
 def _load(dataset: Dataset, cfg: ExperimentConfig) -> tuple[list[TrialData], TrialTable, float]:
     trials: list[TrialData] = []
-    subj, motion, rep = [], [], []
+    subj, motion, rep, session, names = [], [], [], [], None
     seg_s = 0.0
     need_frames = any(m != "semg" for m in cfg.modalities)
     # progress bars as context managers: closed (their line cleared) on an error or Ctrl-C too
@@ -94,138 +125,121 @@ def _load(dataset: Dataset, cfg: ExperimentConfig) -> tuple[list[TrialData], Tri
         for i in bar:
             rec = dataset.read(i, load_frames=need_frames)
             t0 = time.perf_counter()
-            segment(filter_emg(rec.emg_uV(), rec.fs, (20.0, None), notch_hz=None), rec.fs)
+            segments = segment_recording(rec)  # timed as the paper's workload, whichever the source
             seg_s += time.perf_counter() - t0
-            ts = trials_from_recording(rec, source=cfg.source)
+            kw = {"segments": segments} if cfg.source == "segmentation" else {}
+            ts = trials_from_recording(rec, source=cfg.source, **kw)
             trials += ts.trials
             subj += [rec.subject_id] * len(ts.trials)
             motion += ts.labels.tolist()
             rep += ts.repetitions.tolist()
+            session += [int(rec.attrs.get("session", 1))] * len(ts.trials)
+            names = names or rec.attrs.get("class_names")
     table = TrialTable(np.asarray(subj, np.int64), np.asarray(motion, np.int64), np.asarray(rep, np.int64))
+    table = table._replace(session=np.asarray(session, np.int64), class_names=tuple(names) if names else None)
     return trials, table, seg_s
 
 
-def _rarest(table: TrialTable) -> tuple[int, int, int]:
-    """(count, subject, motion) of the motion any subject has the fewest trials of."""
-    fewest = None
-    for s in np.unique(table.subject):
-        motions, counts = np.unique(table.motion[table.subject == s], return_counts=True)
-        i = int(np.argmin(counts))
-        if fewest is None or counts[i] < fewest[0]:
-            fewest = (int(counts[i]), int(s), int(motions[i]))
-    if fewest is None:
-        raise InvalidInputError("the data set has no trials for the within-subject cross-validation")
-    return fewest
+def _describe(table: TrialTable, i: int) -> str:
+    """A trial for a message: subject, session, class name and id, repetition."""
+    name = table.names([table.motion[i]])[0]
+    return (
+        f"subject {table.subject[i]}, session {table.sessions[i]}, {name!r} (motion {table.motion[i]}), "
+        f"repetition {table.repetition[i]}"
+    )
 
 
-def _check_grid_search(table: TrialTable, cfg: ExperimentConfig) -> None:
-    """Refuse a grid search whose inner CV cannot run inside the within-subject training folds."""
-    if not (cfg.grid_search and "within" in cfg.protocols and any(c in _SVM for c in cfg.classifiers)):
-        return
-    count, subject, motion = _rarest(table)
-    train = count - -(-count // cfg.n_splits)  # the fewest training trials of that motion in a fold
-    if train < 2:
-        raise InvalidInputError(
-            f"the grid search cross-validates (C, gamma) inside each training fold and needs at least 2 "
-            f"training trials of each motion, but with {cfg.n_splits} within-subject folds subject "
-            f"{subject}'s training folds hold {train} trial of motion {motion}; leave out grid_search "
-            f"(--grid-search), or evaluate leave-one-subject-out only (protocols=('loso',), --protocols loso)"
-        )
+def _features(
+    trials: list[TrialData], cfg: ExperimentConfig
+) -> tuple[dict[str, np.ndarray], np.ndarray | None, float, float]:
+    """Features per modality (one row per trial, or per window), the trial of each window (None in
+    trial mode), and the sEMG and Kinect feature times in s."""
+    kw = {"zc_eps_uV": cfg.zc_eps_uV, "ssc_eps_uV": cfg.ssc_eps_uV}
+    windowed = cfg.mode == "window"
+    t0 = time.perf_counter()
+    if windowed:
+        emg, owner = window_matrix(trials, cfg.window_s, cfg.step_s, cfg.emg_features, **kw)
+    else:
+        emg, owner = emg_trial_features(trials, cfg.emg_features, **kw), None
+    emg_s = time.perf_counter() - t0
+    kin, kin_s = None, 0.0
+    if any(m != "semg" for m in cfg.modalities):
+        t0 = time.perf_counter()
+        with tqdm(range(0, len(trials), 50), desc="kinect features", unit="×50 trials", leave=False) as bar:
+            if windowed:
+                blocks = [
+                    window_matrix(
+                        trials[i : i + 50],
+                        cfg.window_s,
+                        cfg.step_s,
+                        modality="kinect",
+                        kinect_params=cfg.kinect_params,
+                    )[0]
+                    for i in bar
+                ]
+            else:
+                blocks = [kinect_trial_features(trials[i : i + 50], cfg.kinect_params) for i in bar]
+            kin = np.vstack(blocks)
+        kin_s = time.perf_counter() - t0
+    features = {"semg": emg}
+    if kin is not None:
+        features["kinect"], features["hybrid"] = kin, np.hstack([emg, kin])
+    return features, owner, emg_s, kin_s
 
 
-def within_splits(table: TrialTable, n_splits: int | None) -> int:
-    """The fold count of the within-subject CV on ``table`` (see the module docstring).
-
-    Args:
-        table: every trial's subject, motion and repetition.
-        n_splits: the folds asked for (an integer >= 2), or None for min(5, the fewest trials any
-            subject has of any motion).
-
-    Returns:
-        ``n_splits`` when every subject has at least that many trials of each of its motions; for
-        None, the paper's 5 or the fewest trials when smaller.
-
-    Raises:
-        InvalidInputError: some subject has fewer trials of some motion than ``n_splits`` (the message
-            names them and the largest fold count that fits), or only one (no within-subject CV is
-            possible; use leave-one-subject-out).
-    """
-    count, subject, motion = _rarest(table)
-    need = 2 if n_splits is None else n_splits
-    if count < need:
-        has = f"subject {subject} has {count} trial(s) of motion {motion}"
-        if count < 2:
-            raise InvalidInputError(
-                f"within-subject cross-validation needs at least 2 trials of each motion per subject, "
-                f"but {has}; evaluate leave-one-subject-out only (protocols=('loso',), --protocols loso)"
-            )
-        raise InvalidInputError(
-            f"within-subject {n_splits}-fold CV needs at least {n_splits} trials of each motion per "
-            f"subject, but {has}; at most {count} folds fit this data set: pass n_splits={count} "
-            f"(--folds {count})"
-        )
-    if n_splits is None:
-        n_splits = min(PAPER_SPLITS, count)
-        if n_splits < PAPER_SPLITS:
-            logger.info(
-                "within-subject CV with %d folds, not the paper's %d: subject %d has %d trials of motion %d",
-                n_splits,
-                PAPER_SPLITS,
-                subject,
-                count,
-                motion,
-            )
-    return n_splits
+def _rows(owner: np.ndarray | None, trials: np.ndarray) -> np.ndarray:
+    """Feature rows of ``trials``: the trials themselves, or their windows in order."""
+    return trials if owner is None else np.flatnonzero(np.isin(owner, trials))
 
 
-def _folds(
-    table: TrialTable, cfg: ExperimentConfig, protocol: str
-) -> list[tuple[int, int, np.ndarray, np.ndarray]]:
-    """(fold, test subject, train index, test index) of a protocol."""
-    subjects = np.unique(table.subject)
-    out = []
-    if protocol == "loso":
-        if subjects.size < 2:
-            raise InvalidInputError(
-                f"leave-one-subject-out needs >= 2 subjects, the data set has {subjects.size}"
-            )
-        for f, s in enumerate(subjects):
-            out.append((f, int(s), np.flatnonzero(table.subject != s), np.flatnonzero(table.subject == s)))
-        return out
-    n_splits = within_splits(table, cfg.n_splits)
-    for s in subjects:
-        idx = np.flatnonzero(table.subject == s)
-        cv = StratifiedKFold(n_splits, shuffle=True, random_state=cfg.random_state)
-        for f, (tr, te) in enumerate(cv.split(idx, table.motion[idx])):
-            out.append((f, int(s), idx[tr], idx[te]))
-    return out
+def _share_training(folds: list[Fold]) -> list[list[Fold]]:
+    """The folds grouped by their training trials (cross-session "first": one model per subject
+    serves each later session), in order."""
+    groups: dict[bytes, list[Fold]] = {}
+    for f in folds:
+        groups.setdefault(np.sort(f.train).tobytes(), []).append(f)
+    return list(groups.values())
 
 
 def _run_fold(
     features: dict[str, np.ndarray],
-    y: np.ndarray,
+    owner: np.ndarray | None,
+    motion: np.ndarray,
     protocol: str,
-    fold: tuple[int, int, np.ndarray, np.ndarray],
+    folds: list[Fold],
     cfg: ExperimentConfig,
-) -> tuple[list[FoldRecord], tuple[np.ndarray, np.ndarray, int] | None]:
-    f, subject, tr, te = fold
+) -> tuple[list[FoldRecord], list[tuple[np.ndarray, np.ndarray, int]]]:
+    """Fit every method once on the training trials the ``folds`` share, and test it on each fold's
+    test trials; the training time is charged to the first fold's record (0 on the others)."""
+    tr = _rows(owner, folds[0].train)
+    y = motion if owner is None else motion[owner]
+    groups = None if owner is None else owner[tr]
+    tests = [_rows(owner, f.test) for f in folds]
     records: list[FoldRecord] = []
-    order = None
+    orders = []
     order_modality = "hybrid" if "hybrid" in cfg.modalities else cfg.modalities[0]
     for modality in cfg.modalities:
         scaler = StandardScaler().fit(features[modality][tr])
-        Xtr, Xte = scaler.transform(features[modality][tr]), scaler.transform(features[modality][te])
+        Xtr = scaler.transform(features[modality][tr])
+        Xtes = [scaler.transform(features[modality][te]) for te in tests]
         C, gamma = cfg.C, cfg.gamma
         if cfg.grid_search and any(c in _SVM for c in cfg.classifiers):
-            k = int(np.unique(y[tr], return_counts=True)[1].min())
-            res = grid_search(Xtr, y[tr], n_splits=min(5, k), random_state=cfg.random_state)
+            k = int(np.unique(motion[folds[0].train], return_counts=True)[1].min())  # training trials
+            res = grid_search(Xtr, y[tr], groups=groups, n_splits=min(5, k), random_state=cfg.random_state)
             C, gamma = res.best_C, res.best_gamma
         g = float(gamma) if not isinstance(gamma, str) else 1.0 / Xtr.shape[1]
 
-        def rec(name: str, pred: np.ndarray, train_s: float, predict_s: float, svm: bool = True) -> None:
+        def test(name: str, est: Any, train_s: float, svm: bool = True) -> None:
             cg = (C, g) if svm else (np.nan, np.nan)  # noqa: B023 - called within this iteration only
-            row = (protocol, modality, name, f, subject, te, pred, *cg, train_s, predict_s)  # noqa: B023
-            records.append(FoldRecord(*row))
+            for i, (fold, te, Xte) in enumerate(zip(folds, tests, Xtes, strict=True)):  # noqa: B023
+                t0 = time.perf_counter()
+                trial = fold.test if owner is None else owner[te]
+                pred = est.predict(Xte)
+                pred = pred if owner is None else causal_vote(pred, trial, cfg.vote)
+                predict_s = time.perf_counter() - t0
+                row = (protocol, modality, name, fold.index, fold.subject, trial, pred, *cg)  # noqa: B023
+                fit_s = train_s if i == 0 else 0.0
+                records.append(FoldRecord(*row, fit_s, predict_s, fold.train_session, fold.test_session))
 
         shared = [c for c in cfg.classifiers if c in _SHARED]
         if shared:
@@ -234,70 +248,71 @@ def _run_fold(
             train_s = time.perf_counter() - t0
             graphs = {"adag": ADAGClassifier.from_svc(svc), "dag": DAGClassifier.from_svc(svc), "ovo": svc}
             for name in shared:
-                t0 = time.perf_counter()
-                pred = graphs[name].predict(Xte)
-                rec(name, pred, train_s, time.perf_counter() - t0)
+                test(name, graphs[name], train_s)
             if modality == order_modality and cfg.n_orders:
-                o = order_sensitivity(svc, Xte, y[te], cfg.n_orders, random_state=cfg.random_state)
-                order = (o.dag.accuracies, o.adag.accuracies, te.size)
+                for te, Xte in zip(tests, Xtes, strict=True):
+                    o = order_sensitivity(svc, Xte, y[te], cfg.n_orders, random_state=cfg.random_state)
+                    orders.append((o.dag.accuracies, o.adag.accuracies, te.size))
         for name in (c for c in cfg.classifiers if c not in _SHARED):
             params = {"random_state": cfg.random_state} if name == "fcm" else {}
             est = classifier_for(name, C, gamma, **params)
             t0 = time.perf_counter()
             est.fit(Xtr, y[tr])
-            train_s = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            pred = est.predict(Xte)
-            rec(name, pred, train_s, time.perf_counter() - t0, svm=name == "ovr")
-    return records, order
+            test(name, est, time.perf_counter() - t0, svm=name == "ovr")
+    return records, orders
 
 
 def run_experiment(
-    dataset: str | os.PathLike[str] | Dataset, config: ExperimentConfig | None = None
+    dataset: str | os.PathLike[str] | Dataset | Sequence[Recording], config: ExperimentConfig | None = None
 ) -> ExperimentResult:
-    """Run the protocols of ``config`` on a data set (a directory or an open :class:`~him.data.Dataset`).
+    """Run the protocols of ``config`` on a data set.
+
+    Args:
+        dataset: a data set directory, an open :class:`~him.data.Dataset`, or a sequence of
+            :class:`~him.data.Recording` (e.g. real recordings loaded in memory). A recording's session
+            is ``attrs["session"]`` (default 1), its class names ``attrs["class_names"]`` (default the
+            ten motions of :mod:`him.motions`).
+        config: what to run (default :class:`ExperimentConfig()`).
 
     Returns:
-        An :class:`~him.evaluation.results.ExperimentResult` with every fold's predictions; its config
+        An :class:`~him.evaluation.results.ExperimentResult` with every fold's decisions; its config
         holds the within-subject fold count actually used (:func:`within_splits`).
 
     Raises:
         InvalidInputError: no trials in the data set, too few trials per motion for the within-subject
-            folds (:func:`within_splits`) or for a grid search inside their training folds (fewer than
-            2 training trials of a motion), or a single subject for leave-one-subject-out; raised once
-            the recordings are read, before any feature is computed.
+            folds (:func:`within_splits`) or for a grid search inside a training fold (fewer than 2
+            training trials of a motion), a single subject for leave-one-subject-out, no subject with
+            two sessions for cross-session, or (window mode) a window longer than the shortest trial;
+            raised once the recordings are read, before any feature is computed.
     """
     cfg = ExperimentConfig() if config is None else config
-    ds = dataset if isinstance(dataset, Dataset) else open_dataset(dataset)
+    if isinstance(dataset, Dataset):
+        ds = dataset
+    elif isinstance(dataset, str | os.PathLike):
+        ds = open_dataset(dataset)
+    else:
+        ds = _Recordings(dataset)
     trials, table, seg_s = _load(ds, cfg)
     if not trials:
         raise InvalidInputError(f"the data set has {len(ds)} recording(s) but no motion trials to evaluate")
     if "within" in cfg.protocols:
         cfg = dataclasses.replace(cfg, n_splits=within_splits(table, cfg.n_splits))
-        _check_grid_search(table, cfg)
-    tasks = [(p, fold) for p in cfg.protocols for fold in _folds(table, cfg, p)]
-    kw = {"zc_eps_uV": cfg.zc_eps_uV, "ssc_eps_uV": cfg.ssc_eps_uV}
-    t0 = time.perf_counter()
-    emg = emg_trial_features(trials, cfg.emg_features, **kw)
-    emg_s = time.perf_counter() - t0
-    kin, kin_s = None, 0.0
-    if any(m != "semg" for m in cfg.modalities):
-        t0 = time.perf_counter()
-        with tqdm(range(0, len(trials), 50), desc="kinect features", unit="×50 trials", leave=False) as bar:
-            kin = np.vstack([kinect_trial_features(trials[i : i + 50], cfg.kinect_params) for i in bar])
-        kin_s = time.perf_counter() - t0
-    features = {"semg": emg}
-    if kin is not None:
-        features["kinect"], features["hybrid"] = kin, np.hstack([emg, kin])
-    y = table.motion
+        check_grid_search(table, cfg, _SVM)
+    folds = {p: protocol_folds(table, cfg, p) for p in cfg.protocols}
+    if cfg.grid_search and any(c in _SVM for c in cfg.classifiers):
+        for p in cfg.protocols:
+            check_tuning_folds(folds[p], table, p)
+    if cfg.mode == "window":
+        check_windows_fit(trials, cfg.window_s, lambda i: _describe(table, i))
+    tasks = [(p, shared) for p in cfg.protocols for shared in _share_training(folds[p])]
+    features, owner, emg_s, kin_s = _features(trials, cfg)
     jobs = Parallel(n_jobs=cfg.n_jobs, return_as="generator")(
-        delayed(_run_fold)(features, y, p, fold, cfg) for p, fold in tasks
+        delayed(_run_fold)(features, owner, table.motion, p, shared, cfg) for p, shared in tasks
     )
     records: list[FoldRecord] = []
     orders: dict[str, list] = {p: [] for p in cfg.protocols}
-    with tqdm(zip(tasks, jobs, strict=True), total=len(tasks), desc="folds", unit="fold") as bar:
+    with tqdm(zip(tasks, jobs, strict=True), total=len(tasks), desc="folds", unit="model") as bar:
         for (p, _), (recs, order) in bar:
             records += recs
-            if order is not None:
-                orders[p].append(order)
+            orders[p] += order
     return ExperimentResult.build(cfg, table, records, Timing(seg_s, emg_s, kin_s), orders)

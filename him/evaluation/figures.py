@@ -39,6 +39,22 @@ def motion_labels(labels: Sequence[int]) -> list[str]:
     return [MOTIONS[int(m)].display_name if 0 <= int(m) < len(MOTIONS) else str(m) for m in labels]
 
 
+def _class_labels(result: ExperimentResult) -> list[str]:
+    """The data set's class names where its recordings give them, else the paper's ``Motion 1`` …."""
+    if result.trials.class_names is None:
+        return motion_labels(result.labels)
+    return result.label_names
+
+
+def _spread(rates: np.ndarray, axis: int) -> np.ndarray:
+    """Standard deviation ignoring NaN, 0 where a row or column has no value."""
+    valid = np.isfinite(rates)
+    n = np.maximum(valid.sum(axis=axis), 1)
+    mean = np.where(valid, rates, 0.0).sum(axis=axis) / n
+    dev = np.where(valid, rates - np.expand_dims(mean, axis), 0.0)
+    return np.sqrt((dev**2).sum(axis=axis) / n)
+
+
 def _save(fig: plt.Figure, path: str | os.PathLike[str]) -> Path:
     p = Path(path)
     fig.tight_layout()
@@ -53,7 +69,7 @@ def figure_confusion(
     """Figures 6–8: row-normalised confusion matrix in %, rows true motion, columns predicted."""
     cm = result.confusion(protocol, modality, classifier).astype(float)
     pct = 100 * cm / np.maximum(cm.sum(axis=1, keepdims=True), 1)
-    names = motion_labels(result.labels)
+    names = _class_labels(result)
     k = len(names)
     fig, ax = plt.subplots(figsize=(1.0 + 0.62 * k, 0.8 + 0.55 * k))
     im = ax.imshow(pct, cmap="Greys", vmin=0, vmax=100)
@@ -74,7 +90,8 @@ def figure_confusion(
     ax.set_xlabel("predicted")
     ax.set_ylabel("true")
     acc = 100 * result.accuracy(protocol, modality, classifier)
-    ax.set_title(f"{_NAMES[modality]}, {classifier.upper()} ({protocol}): {acc:.2f} %", fontsize=9)
+    n = int(cm.sum())
+    ax.set_title(f"{_NAMES[modality]}, {classifier.upper()} ({protocol}): {acc:.2f} %, n = {n}", fontsize=9)
     fig.colorbar(im, ax=ax, fraction=0.046, label="%")
     return _save(fig, path)
 
@@ -87,7 +104,7 @@ def _bars(
     path: str | os.PathLike[str],
 ) -> Path:
     """Grouped per-motion bars, one series per (protocol, modality, classifier), ±1 std over subjects."""
-    names = motion_labels(result.labels)
+    names = _class_labels(result)
     k, n = len(names), len(series)
     width = 0.8 / n
     fig, ax = plt.subplots(figsize=(max(6.0, 0.7 * k * max(1, n / 2)), 3.6))
@@ -95,7 +112,8 @@ def _bars(
     for i, (key, label) in enumerate(zip(series, labels, strict=True)):
         rates = 100 * result.per_motion(*key)
         sm = 100 * result.per_subject_motion(*key)
-        err = np.nanstd(sm, axis=0) if sm.shape[0] > 1 else None
+        sm = sm[~np.isnan(sm).all(axis=1)]  # the subjects the protocol tests
+        err = _spread(sm, axis=0) if sm.shape[0] > 1 else None
         acc = 100 * result.accuracy(*key)
         ax.bar(
             x + (i - (n - 1) / 2) * width, rates, width, yerr=err, capsize=2, label=f"{label} ({acc:.1f} %)"
@@ -144,19 +162,23 @@ def figure_methods(
 def figure_subjects(
     result: ExperimentResult, protocol: str, modality: str, classifier: str, path: str | os.PathLike[str]
 ) -> Path:
-    """Figure 10: each subject's rate (bar, ±1 std over motions) and its per-motion rates (heat map)."""
-    sm = 100 * result.per_subject_motion(protocol, modality, classifier)
+    """Figure 10: each tested subject's rate (bar, ±1 std over motions) and its per-motion rates (heat
+    map); subjects the protocol does not test (cross-session: one session only) are left out."""
     rates = 100 * result.per_subject(protocol, modality, classifier)
-    subjects = [f"S{s}" for s in result.subjects]
+    tested = ~np.isnan(rates)
+    sm = 100 * result.per_subject_motion(protocol, modality, classifier)[tested]
+    rates = rates[tested]
+    subjects = [f"S{s}" for s in result.subjects[tested]]
+    spread = _spread(sm, axis=1)
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.6), gridspec_kw={"width_ratios": [1, 1.4]})
-    a.bar(subjects, rates, yerr=np.nanstd(sm, axis=1), capsize=3, color="0.5")
+    a.bar(subjects, rates, yerr=spread, capsize=3, color="0.5")
     a.set_ylim(0, 105)
     a.set_ylabel("recognition rate (%)")
     a.set_title(f"Per subject, {_NAMES[modality]} {classifier.upper()} ({protocol})", fontsize=9)
     a.tick_params(axis="x", labelsize=7, rotation=45)
     im = b.imshow(sm, cmap="viridis", vmin=0, vmax=100, aspect="auto")
     b.set_yticks(range(len(subjects)), subjects, fontsize=7)
-    b.set_xticks(range(result.labels.size), motion_labels(result.labels), rotation=45, ha="right", fontsize=7)
+    b.set_xticks(range(result.labels.size), _class_labels(result), rotation=45, ha="right", fontsize=7)
     b.set_title("rate per subject and motion (%)", fontsize=9)
     fig.colorbar(im, ax=b, fraction=0.046)
     return _save(fig, path)

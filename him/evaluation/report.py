@@ -6,9 +6,15 @@ place only when everything is written, so a failure or an interruption never lea
 ``mkdir`` gives (0o777 less the umask, usually 0o755), not ``tempfile.mkdtemp``'s private 0o700, so
 the report has the usual permissions once renamed. The layout::
 
-    OUT/report.md        tables (paper vs ours, both protocols) with the figures embedded
-    OUT/results.json     ExperimentResult.to_json(): config, per-method rates, timing, predictions
+    OUT/report.md        tables (paper vs ours, every protocol) with the figures embedded
+    OUT/results.json     him.evaluation.export.result_json: config, per-method rates, intervals, decisions
     OUT/figures/*.png    <protocol>_fig06_confusion_hybrid.png … (Figures 6–12 and node order)
+
+The report states what every figure rests on: the protocol, the mode (trial, or window with its length,
+hop and vote), the classes by name, and per accuracy its 95 % confidence interval and the number of
+decisions (:mod:`him.evaluation.intervals`): Wilson's score interval where each trial is one decision,
+the bootstrap over trials where a trial has several (windows; cross-session with every session pair),
+whose Wilson interval over correlated windows would be too narrow (it is in results.json too).
 
 An existing ``OUT`` is refused unless ``overwrite=True``; then it is replaced only when it holds a
 previous report (a ``results.json`` and a ``report.md``), never an unrelated directory.
@@ -23,10 +29,13 @@ import secrets
 import shutil
 from pathlib import Path
 
+import numpy as np
 from tqdm.auto import tqdm
 
 from him._version import __version__
+from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError
+from him.evaluation.export import result_json
 from him.evaluation.figures import (
     figure_confusion,
     figure_methods,
@@ -34,10 +43,19 @@ from him.evaluation.figures import (
     figure_order,
     figure_subjects,
 )
+from him.evaluation.intervals import N_BOOTSTRAP
 from him.evaluation.results import PAPER_SPLITS, ExperimentConfig, ExperimentResult
 from him.recognition.model_file import check_writable_location
 
-__all__ = ["PAPER_ACCURACY", "PAPER_PROCESSING_S", "check_report_target", "render_markdown", "write_report"]
+__all__ = [
+    "PAPER_ACCURACY",
+    "PAPER_PROCESSING_S",
+    "check_report_target",
+    "format_accuracy",
+    "paper_accuracy",
+    "render_markdown",
+    "write_report",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -52,14 +70,42 @@ PAPER_ACCURACY: dict[tuple[str, str], float] = {
     ("hybrid", "fcm"): 0.9016,
 }
 """Average recognition rates reported by the paper (within-subject five-fold CV; methods on hybrid)."""
+_PAPER_METHOD = {"fcm_seeded": "fcm"}  # our variants set beside the paper's figure of their method
+_FCM = ("hybrid", "fcm")
 PAPER_PROCESSING_S = 19.6
 """The paper's time to segment, extract features and classify the ten subjects' data (MATLAB 2018b,
 Intel i7-4790 at 3.6 GHz, 16 GB RAM: another machine and language)."""
 
 
+def paper_accuracy(modality: str, classifier: str) -> float | None:
+    """The paper's rate for a method (:data:`PAPER_ACCURACY`; ``fcm_seeded`` beside the paper's FCM),
+    or None where the paper gives none."""
+    return PAPER_ACCURACY.get((modality, _PAPER_METHOD.get(classifier, classifier)))
+
+
+def format_accuracy(result: ExperimentResult, protocol: str, modality: str, classifier: str) -> str:
+    """``"91.20 % [88.10–93.60] (n = 420)"``: accuracy, the reported 95 % interval and the decisions
+    (``"n = 4032 windows / 42 trials"`` where a trial has several); ``"—"`` without decisions."""
+    if not result.decisions(protocol, modality, classifier).trial.size:
+        return "—"
+    ci = result.interval(protocol, modality, classifier)
+    lo, hi = ci.shown.low, ci.shown.high
+    what = "windows" if result.config.mode == "window" else "decisions"
+    n = (
+        f"{ci.n_decisions}"
+        if ci.n_decisions == ci.n_trials
+        else f"{ci.n_decisions} {what} / {ci.n_trials} trials"
+    )
+    return f"{100 * ci.accuracy:.2f} % [{100 * lo:.2f}–{100 * hi:.2f}] (n = {n})"
+
+
 def _protocol_title(protocol: str, config: ExperimentConfig) -> str:
     if protocol == "loso":
         return "leave-one-subject-out (cross-subject)"
+    if protocol == "cross-session":
+        if config.session_pairs == "first":
+            return "cross-session: train on each subject's first session, test on each later session"
+        return "cross-session: every ordered pair of a subject's sessions (train on one, test on another)"
     k = config.n_splits  # None only in a result not made by run_experiment
     folds = "stratified" if k is None else f"stratified {k}-fold"
     paper = "the paper's protocol" if k == PAPER_SPLITS else f"the paper's protocol has {PAPER_SPLITS} folds"
@@ -117,12 +163,12 @@ def _figures(result: ExperimentResult, fig_dir: Path) -> dict[str, list[tuple[st
                     (p, main, svm, "Multi-class SVM methods"),
                 )
             )
-        other = [k for k in ("adag", "knn", "fcm") if k in c.classifiers]
+        other = [k for k in ("adag", "knn", "fcm", "fcm_seeded", "lda") if k in c.classifiers]
         if len(other) > 1:
             jobs.append(
                 (
                     p,
-                    "Fig. 12: ADAG vs KNN and FCM",
+                    "Fig. 12: ADAG vs the other machine-learning methods",
                     f"{p}_fig12_ml_methods.png",
                     figure_methods,
                     (p, main, other, "Machine-learning methods"),
@@ -138,21 +184,77 @@ def _figures(result: ExperimentResult, fig_dir: Path) -> dict[str, list[tuple[st
     return out
 
 
+def _decisions_text(c: ExperimentConfig) -> str:
+    if c.mode == "trial":
+        return "trial mode: one decision per trial, from the features of the whole trial"
+    vote = (
+        "no vote (each window decides alone)"
+        if c.vote == 1
+        else f"a causal majority vote over the last {c.vote} windows of the same trial (ties to the latest)"
+    )
+    return (
+        f"window mode: one decision per {c.window_s:g} s window, one every {c.step_s:g} s inside each "
+        f"trial, after {vote}"
+    )
+
+
+def _features_text(c: ExperimentConfig) -> str:
+    f = c.emg_features
+    if isinstance(f, str):
+        return f"feature set {f!r} (him.emg.feature_sets)"
+    return ", ".join(f) + (" (the paper's Table 2)" if tuple(f) == DEFAULT_FEATURES else " (of Table 2)")
+
+
+def _interval_text(c: ExperimentConfig) -> str:
+    wilson = "Wilson's score interval over the decisions"
+    if c.mode == "trial" and not ("cross-session" in c.protocols and c.session_pairs == "all"):
+        return f"{wilson} (each trial is one decision)"
+    return (
+        f"where a trial has several decisions (windows, or tests by several models), the bootstrap over "
+        f"trials ({N_BOOTSTRAP} resamples of whole trials; Wilson's over the trials when every decision "
+        f"is right or every one wrong; the decisions of a trial are correlated, so {wilson} — given in "
+        f"results.json — would be too narrow); elsewhere {wilson}"
+    )
+
+
+def _method_notes(c: ExperimentConfig) -> list[str]:
+    notes = []
+    if "fcm" in c.classifiers or "fcm_seeded" in c.classifiers:
+        notes.append(
+            "FCM: `fcm` is the paper's method as it describes it (unsupervised fuzzy C-means, 10 clusters, "
+            "random start, clusters named by optimal assignment to the training labels); `fcm_seeded` seeds "
+            "one cluster per class at that class's mean of the standardised training features and names it "
+            f"by that class. Both are set beside the paper's FCM figure, {_pct(PAPER_ACCURACY[_FCM])}."
+        )
+    if "lda" in c.classifiers:
+        notes.append("LDA: linear discriminant analysis, the field's usual baseline (the paper has none).")
+    return notes
+
+
 def render_markdown(result: ExperimentResult, figures: dict[str, list[tuple[str, str]]] | None = None) -> str:
     """The report text; ``figures`` (per protocol, (caption, path)) are embedded when given."""
     c = result.config
     n_trials = result.trials.motion.size
     source = "the ground-truth table" if c.source == "trials" else "the segmentation"
     cg = "from the grid search on each training fold" if c.grid_search else f"= ({c.C}, {c.gamma})"
+    sessions = np.unique(result.trials.sessions)
+    names = ", ".join(f"{n} ({i})" for i, n in zip(result.labels.tolist(), result.label_names, strict=True))
     lines = [
         "# In-hand motion recognition: experiment report",
         "",
-        f"him {__version__}; {result.subjects.size} subjects, {result.labels.size} motions, "
-        f"{n_trials} trials (trial boundaries from {source}); (C, γ) {cg}.",
+        f"him {__version__}; {result.subjects.size} subjects, {sessions.size} session(s), "
+        f"{result.labels.size} classes, {n_trials} trials (trial boundaries from {source}); (C, γ) {cg}.",
+        "",
+        f"- Protocols: {'; '.join(_protocol_title(p, c) for p in c.protocols)}.",
+        f"- Decisions: {_decisions_text(c)}.",
+        f"- sEMG features: {_features_text(c)}.",
+        f"- Classes (id): {names}.",
+        f"- Each accuracy is over the decisions counted after it (n), with its 95 % confidence interval in "
+        f"brackets: {_interval_text(c)}.",
         "",
         "Paper: Symmetry 2022, 14, 2093, Section 5 (within-subject five-fold cross-validation, 10 subjects × "
-        "10 motions × 10 repetitions, real recordings). Our data are whatever data set was given here, so "
-        "the numbers are set side by side, not expected to agree.",
+        "10 motions × 10 repetitions, real recordings, one decision per trial). Our data are whatever data "
+        "set was given here, so the numbers are set side by side, not expected to agree.",
         "",
         "## Accuracy",
         "",
@@ -161,39 +263,66 @@ def render_markdown(result: ExperimentResult, figures: dict[str, list[tuple[str,
     ]
     for m in c.modalities:
         for k in c.classifiers:
-            row = [_pct(result.accuracy(p, m, k)) for p in c.protocols]
-            lines.append(f"| {m} | {k} | {_pct(PAPER_ACCURACY.get((m, k)))} | " + " | ".join(row) + " |")
+            row = [format_accuracy(result, p, m, k) for p in c.protocols]
+            lines.append(f"| {m} | {k} | {_pct(paper_accuracy(m, k))} | " + " | ".join(row) + " |")
+    notes = _method_notes(c)
+    if notes:
+        lines += ["", *notes]
     t = result.timing
     lines += [
         "",
         "## Processing time",
         "",
-        f"Segmentation of every recording {t.segmentation_s:.2f} s, sEMG features of every trial "
-        f"{t.emg_features_s:.2f} s, Kinect features {t.kinect_features_s:.2f} s (this machine, Python).",
+        f"Segmentation of every recording {t.segmentation_s:.2f} s, sEMG features of every "
+        f"{'window' if c.mode == 'window' else 'trial'} {t.emg_features_s:.2f} s, Kinect features "
+        f"{t.kinect_features_s:.2f} s (this machine, Python).",
         "",
         "| protocol | modality | classifier | processing (s) | training, all folds (s) |",
         "|---|---|---|---|---|",
     ]
+    ref = "adag" if "adag" in c.classifiers else c.classifiers[0]
+    main = "hybrid" if "hybrid" in c.modalities else c.modalities[0]
     for p, m, k in result.keys():
-        if k == ("adag" if "adag" in c.classifiers else c.classifiers[0]):
+        if k == ref:
             lines.append(
                 f"| {p} | {m} | {k} | {result.processing_s(p, m, k):.2f} | {result.train_s(p, m, k):.2f} |"
             )
     lines += [
         "",
-        f"Processing = segmentation + features + prediction of every trial once trained. The paper reports "
-        f"{PAPER_PROCESSING_S} s for its ten subjects on another machine (MATLAB 2018b, Intel i7-4790, "
-        "3.6 GHz, 16 GB RAM): not a like-for-like comparison.",
+        f"Processing = segmentation + features + prediction of every decision once trained. The paper "
+        f"reports {PAPER_PROCESSING_S} s for its ten subjects on another machine (MATLAB 2018b, Intel "
+        "i7-4790, 3.6 GHz, 16 GB RAM): not a like-for-like comparison.",
     ]
     for p in c.protocols:
         lines += ["", f"## {_protocol_title(p, c)}", ""]
-        main = "hybrid" if "hybrid" in c.modalities else c.modalities[0]
-        ref = "adag" if "adag" in c.classifiers else c.classifiers[0]
-        rates = result.per_subject(p, main, ref)
+        d = result.decisions(p, main, ref)
+        if not d.trial.size:
+            lines.append("No decisions.")
+            continue
+        ci = result.interval(p, main, ref)
+        w, b = ci.wilson, ci.cluster
         lines.append(
-            f"Per-subject accuracy ({main}, {ref}): mean {_pct(rates.mean())}, std {_pct(rates.std())}, "
-            f"min {_pct(rates.min())} (subject {result.subjects[rates.argmin()]}), max {_pct(rates.max())}."
+            f"{main}, {ref}: {format_accuracy(result, p, main, ref)}; Wilson's interval over the "
+            f"{ci.n_decisions} decisions [{100 * w.low:.2f}–{100 * w.high:.2f}], the bootstrap over the "
+            f"{ci.n_trials} trials [{100 * b.low:.2f}–{100 * b.high:.2f}]."
         )
+        rates = result.per_subject(p, main, ref)
+        tested = ~np.isnan(rates)
+        subj = result.subjects[tested]
+        r = rates[tested]
+        lines.append(
+            f"Per-subject accuracy ({main}, {ref}) over {subj.size} subject(s): mean {_pct(r.mean())}, "
+            f"std {_pct(r.std())}, min {_pct(r.min())} (subject {subj[r.argmin()]}), max {_pct(r.max())}."
+        )
+        if p == "cross-session":
+            lines += [
+                "",
+                "| trained on session | tested on session | accuracy | decisions |",
+                "|---|---|---|---|",
+            ]
+            for a, b, acc, n in result.by_session_pair(p, main, ref):
+                lines.append(f"| {a} | {b} | {_pct(acc)} | {n} |")
+            lines.append("")
         if p in result.order:
             o = result.order[p]
             lines.append(
@@ -257,7 +386,7 @@ def write_report(
     try:
         (tmp / "figures").mkdir()
         figures = _figures(result, tmp / "figures")
-        (tmp / "results.json").write_text(json.dumps(result.to_json(), indent=1, default=str))
+        (tmp / "results.json").write_text(json.dumps(result_json(result), indent=1, default=str))
         (tmp / "report.md").write_text(render_markdown(result, figures), encoding="utf-8")
         if out.exists():
             shutil.rmtree(old, ignore_errors=True)

@@ -1,16 +1,22 @@
 """The configuration and data of an experiment run (:mod:`him.evaluation.experiment`) and everything
 derived from it.
 
-:class:`ExperimentResult` keeps the configuration, the table of trials (subject, motion, repetition)
-and, for every protocol × modality × classifier × fold, the test indices and predictions
-(:class:`FoldRecord`). Every figure of the report is derived from these: each protocol predicts every
-trial exactly once, so :meth:`ExperimentResult.predictions` assembles one prediction per trial.
+:class:`ExperimentResult` keeps the configuration, the table of trials (subject, motion, repetition,
+session, and the class names the motion ids index) and, for every protocol × modality × classifier ×
+fold, its *decisions* (:class:`FoldRecord`): the trial each decision is about and the predicted label.
+In trial mode a decision is a trial; in window mode a window of a trial (after the vote), so a trial
+has many. ``within`` and ``loso`` decide every trial once (per window in window mode);
+``cross-session`` decides the trials of the test sessions only, once per model that tests them (with
+``session_pairs="all"`` a session is tested by a model of each other session).
 
-Rates: ``accuracy`` is the fraction of all trials recognised (with equal trials per motion it equals
-the mean of the per-motion rates, the paper's "average recognition rate"); ``per_motion`` the recall of
-each motion (the diagonal of the row-normalised confusion matrix); ``per_subject`` each subject's
-accuracy; ``per_subject_motion`` the (subject × motion) rates whose spread over subjects gives the
-error bars of Figures 9, 11 and 12.
+Rates, over the decisions: ``accuracy`` is the fraction recognised (in trial mode with equal trials
+per motion, the mean of the per-motion rates, the paper's "average recognition rate"); ``per_motion``
+the recall of each motion (the diagonal of the row-normalised confusion matrix); ``per_subject`` each
+subject's accuracy (NaN for a subject not tested); ``per_subject_motion`` the (subject × motion) rates
+whose spread over subjects gives the error bars of Figures 9, 11 and 12; ``interval`` the 95 %
+confidence interval (:mod:`him.evaluation.intervals`): Wilson's over the decisions, and a bootstrap
+over trials (clusters), the one to read when a trial has several decisions (windows, or tests by
+several models), whose correlation Wilson's ignores.
 """
 
 from __future__ import annotations
@@ -18,7 +24,6 @@ from __future__ import annotations
 import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -26,15 +31,31 @@ from him._validation import format_choices
 from him.classify.baselines import CLASSIFIER_NAMES
 from him.classify.order import OrderSummary
 from him.depth.features import KinectFeatureParams
-from him.emg.features import DEFAULT_FEATURES, SSC_EPS_UV, ZC_EPS_UV
-from him.emg.features import feature_names as emg_feature_names
+from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError
+from him.evaluation.intervals import cluster_bootstrap_interval, wilson_interval
+from him.evaluation.records import (
+    AccuracyInterval,
+    Decisions,
+    FoldRecord,
+    OrderResult,
+    Timing,
+    TrialTable,
+)
 from him.recognition.checks import check_number
+from him.recognition.emg_columns import check_emg_features
 from him.recognition.features import MODALITIES, TRIAL_SOURCES
+from him.recognition.recognizer import MODES
+from him.recognition.thresholds import AUTO_EPS, check_eps
 
 __all__ = [
+    "DEFAULT_PROTOCOLS",
+    "MODES",
     "PAPER_SPLITS",
     "PROTOCOLS",
+    "SESSION_PAIRS",
+    "AccuracyInterval",
+    "Decisions",
     "ExperimentConfig",
     "ExperimentResult",
     "FoldRecord",
@@ -43,8 +64,15 @@ __all__ = [
     "TrialTable",
 ]
 
-PROTOCOLS: tuple[str, ...] = ("within", "loso")
-"""Valid protocol names: within-subject k-fold CV (the paper's, k = 5), leave one subject out."""
+PROTOCOLS: tuple[str, ...] = ("within", "loso", "cross-session")
+"""Valid protocol names: within-subject k-fold CV (the paper's, k = 5), leave one subject out, and
+train on one session of a subject, test on another (:data:`SESSION_PAIRS`)."""
+DEFAULT_PROTOCOLS: tuple[str, ...] = ("within", "loso")
+"""The protocols run when none is named (cross-session needs subjects recorded in several sessions)."""
+SESSION_PAIRS: tuple[str, ...] = ("first", "all")
+"""Cross-session designs: ``first`` trains on each subject's first session and tests on each later one
+(the field's usual: a model calibrated once, used on later days); ``all`` takes every ordered pair of
+sessions (train on a, test on b ≠ a)."""
 
 PAPER_SPLITS = 5
 """Folds of the paper's within-subject cross-validation."""
@@ -73,13 +101,20 @@ class ExperimentConfig:
     """What to run. Names are validated on construction (InvalidInputError listing the valid ones).
 
     Attributes:
-        protocols, modalities, classifiers: subsets of :data:`PROTOCOLS`, :data:`MODALITIES`,
-            :data:`~him.classify.CLASSIFIER_NAMES`.
+        protocols, modalities, classifiers: subsets of :data:`PROTOCOLS` (default
+            :data:`DEFAULT_PROTOCOLS`), :data:`MODALITIES`, :data:`~him.classify.CLASSIFIER_NAMES`.
         n_splits: folds of the within-subject CV, an integer >= 2 (the paper's 5, the default), or
             None: the paper's 5 folds, or fewer when some subject has fewer trials of some motion (as
             many folds as the fewest trials, at least 2). The result's config holds the number
             actually used. An integer is a requirement: a data set with fewer trials of some motion
             is refused (:func:`him.evaluation.experiment.within_splits`).
+        session_pairs: the cross-session design, one of :data:`SESSION_PAIRS` (default ``"first"``).
+        mode: ``"trial"`` (the paper's: one decision per trial) or ``"window"`` (a decision per sliding
+            window of ``window_s`` seconds every ``step_s`` seconds inside each trial, voted causally
+            over the last ``vote`` windows; :mod:`him.evaluation.windows`).
+        window_s, step_s: window length and hop of the window mode, s (> 0).
+        vote: windows of the causal majority vote, an integer >= 1 (1: none); above 1 only in window
+            mode.
         grid_search: tune (C, γ) per training fold (see :mod:`him.evaluation.experiment`); else ``C``,
             ``gamma``.
         n_orders: random node orders of the order-sensitivity analysis (0: skip it).
@@ -93,10 +128,15 @@ class ExperimentConfig:
             :class:`~him.recognition.recognizer.Recognizer`.
     """
 
-    protocols: tuple[str, ...] = PROTOCOLS
+    protocols: tuple[str, ...] = DEFAULT_PROTOCOLS
     modalities: tuple[str, ...] = MODALITIES
     classifiers: tuple[str, ...] = CLASSIFIER_NAMES
     n_splits: int | None = PAPER_SPLITS
+    session_pairs: str = "first"
+    mode: str = "trial"
+    window_s: float = 0.2
+    step_s: float = 0.05
+    vote: int = 1
     grid_search: bool = False
     C: float = 1.0
     gamma: float | str = "scale"
@@ -105,8 +145,8 @@ class ExperimentConfig:
     random_state: int | None = 0
     n_jobs: int | None = None
     emg_features: tuple[str, ...] = DEFAULT_FEATURES
-    zc_eps_uV: float = ZC_EPS_UV
-    ssc_eps_uV: float = SSC_EPS_UV
+    zc_eps_uV: float | str = AUTO_EPS
+    ssc_eps_uV: float | str = AUTO_EPS
     kinect_params: KinectFeatureParams | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
@@ -115,9 +155,21 @@ class ExperimentConfig:
         object.__setattr__(
             self, "classifiers", _check_names(self.classifiers, CLASSIFIER_NAMES, "classifier(s)")
         )
-        if self.source not in TRIAL_SOURCES:
+        for value, valid, what in (
+            (self.source, TRIAL_SOURCES, "source"),
+            (self.session_pairs, SESSION_PAIRS, "session_pairs"),
+            (self.mode, MODES, "mode"),
+        ):
+            if not isinstance(value, str) or value not in valid:
+                raise InvalidInputError(f"unknown {what} {value!r}; expected one of: {format_choices(valid)}")
+        check_number(self.window_s, "window_s")
+        check_number(self.step_s, "step_s")
+        if not _is_int(self.vote) or self.vote < 1:
+            raise InvalidInputError(f"vote must be an integer >= 1 (windows voted over), got {self.vote!r}")
+        if self.vote > 1 and self.mode != "window":
             raise InvalidInputError(
-                f"unknown source {self.source!r}; expected one of: {format_choices(TRIAL_SOURCES)}"
+                f"vote={self.vote} votes over windows; it needs mode='window' (--mode window), "
+                f"got mode={self.mode!r}"
             )
         if self.n_splits is not None and (not _is_int(self.n_splits) or self.n_splits < 2):
             raise InvalidInputError(f"n_splits must be None or an integer >= 2, got {self.n_splits!r}")
@@ -138,55 +190,16 @@ class ExperimentConfig:
                 raise InvalidInputError(f"gamma must be a number > 0, 'scale' or 'auto', got {self.gamma!r}")
         else:
             check_number(self.gamma, "gamma")
-        check_number(self.zc_eps_uV, "zc_eps_uV", inclusive=True)
-        check_number(self.ssc_eps_uV, "ssc_eps_uV", inclusive=True)
-        if isinstance(self.emg_features, str):
-            raise InvalidInputError(f"emg_features must be a sequence of names, got {self.emg_features!r}")
-        emg_feature_names(self.emg_features, 1)  # raises on unknown names
+        for name in ("zc_eps_uV", "ssc_eps_uV"):  # µV, or "auto" (him.recognition.thresholds)
+            value = getattr(self, name)
+            if isinstance(value, str):
+                check_eps(value, name)
+            else:
+                check_number(value, name, inclusive=True)
+        check_emg_features(self.emg_features)  # Table 2 names or a feature set; raises on unknown names
         if self.kinect_params is not None and not isinstance(self.kinect_params, KinectFeatureParams):
             got = type(self.kinect_params).__name__
             raise InvalidInputError(f"kinect_params must be a KinectFeatureParams or None, got {got}")
-
-
-class TrialTable(NamedTuple):
-    """Every trial of the data set, (n_trials,) int64 each: subject id, motion id, repetition."""
-
-    subject: np.ndarray
-    motion: np.ndarray
-    repetition: np.ndarray
-
-
-class FoldRecord(NamedTuple):
-    """One classifier on one fold: ``test_index`` into the :class:`TrialTable`, its predictions, the
-    (C, γ) used (NaN for knn/fcm), and the wall-clock training and prediction times in seconds."""
-
-    protocol: str
-    modality: str
-    classifier: str
-    fold: int
-    test_subject: int
-    test_index: np.ndarray
-    y_pred: np.ndarray
-    C: float
-    gamma: float
-    train_s: float
-    predict_s: float
-
-
-class Timing(NamedTuple):
-    """Wall-clock seconds: segmentation of every recording, sEMG and Kinect features of every trial."""
-
-    segmentation_s: float
-    emg_features_s: float
-    kinect_features_s: float
-
-
-class OrderResult(NamedTuple):
-    """Node-order sensitivity pooled over the folds of one protocol: accuracy of DAG and ADAG for each of
-    the same random orders (the accuracy of an order is over all test trials of all folds)."""
-
-    dag: OrderSummary
-    adag: OrderSummary
 
 
 _Key = tuple[str, str, str]
@@ -207,6 +220,7 @@ class ExperimentResult:
     records: tuple[FoldRecord, ...]
     timing: Timing
     order: dict[str, OrderResult] = field(default_factory=dict)
+    _intervals: dict[_Key, AccuracyInterval] = field(default_factory=dict, init=False, repr=False)
 
     @classmethod
     def build(
@@ -235,6 +249,11 @@ class ExperimentResult:
         return np.unique(self.trials.motion)
 
     @property
+    def label_names(self) -> list[str]:
+        """(k,) the class name of each of :attr:`labels` (:meth:`TrialTable.names`)."""
+        return self.trials.names(self.labels)
+
+    @property
     def subjects(self) -> np.ndarray:
         """(S,) sorted subject ids."""
         return np.unique(self.trials.subject)
@@ -252,59 +271,123 @@ class ExperimentResult:
         key = (protocol, modality, classifier)
         return [r for r in self.records if (r.protocol, r.modality, r.classifier) == key]
 
+    def decisions(self, protocol: str, modality: str, classifier: str) -> Decisions:
+        """Every decision of a method, over all its folds (see the module docstring)."""
+        recs = self._select(protocol, modality, classifier)
+        trial = np.concatenate([r.test_index for r in recs]).astype(np.int64) if recs else np.zeros(0, int)
+        pred = np.concatenate([r.y_pred for r in recs]) if recs else np.zeros(0, np.int64)
+        return Decisions(trial, self.trials.motion[trial], pred)
+
     def predictions(self, protocol: str, modality: str, classifier: str) -> np.ndarray:
-        """(n_trials,) the prediction of every trial (each trial is tested once per protocol)."""
+        """(n_trials,) the prediction of every trial, -1 for a trial not tested (cross-session: the
+        training sessions).
+
+        Raises:
+            InvalidInputError: some trial has several decisions (window mode, or cross-session with
+                ``session_pairs="all"``); use :meth:`decisions`.
+        """
+        d = self.decisions(protocol, modality, classifier)
+        if np.unique(d.trial).size != d.trial.size:
+            raise InvalidInputError(
+                f"{protocol}/{modality}/{classifier} has {d.trial.size} decisions about "
+                f"{np.unique(d.trial).size} trials (mode {self.config.mode!r}); a trial has several, "
+                "so there is no one prediction per trial: use decisions()"
+            )
         out = np.full(self.trials.motion.size, -1, dtype=np.int64)
-        for r in self._select(protocol, modality, classifier):
-            out[r.test_index] = r.y_pred
+        out[d.trial] = d.y_pred
         return out
 
     # -- derived rates ---------------------------------------------------------------------------
     def accuracy(self, protocol: str, modality: str, classifier: str) -> float:
-        """Fraction of all trials recognised."""
-        return float(np.mean(self.predictions(protocol, modality, classifier) == self.trials.motion))
+        """Fraction of the decisions that are right (NaN without any)."""
+        d = self.decisions(protocol, modality, classifier)
+        return float(np.mean(d.y_pred == d.y_true)) if d.trial.size else float("nan")
+
+    def interval(self, protocol: str, modality: str, classifier: str) -> AccuracyInterval:
+        """The accuracy, its decision and trial counts and 95 % intervals (module docstring).
+
+        Raises:
+            InvalidInputError: the method has no decisions.
+        """
+        key = (protocol, modality, classifier)
+        if key not in self._intervals:
+            d = self.decisions(*key)
+            ok = d.y_pred == d.y_true
+            if not ok.size:
+                raise InvalidInputError(f"{'/'.join(key)} has no decisions to put an interval on")
+            seed = 0 if self.config.random_state is None else self.config.random_state
+            self._intervals[key] = AccuracyInterval(
+                float(ok.mean()),
+                int(ok.size),
+                int(np.unique(d.trial).size),
+                wilson_interval(int(ok.sum()), int(ok.size)),
+                cluster_bootstrap_interval(ok, d.trial, random_state=seed),
+            )
+        return self._intervals[key]
 
     def confusion(self, protocol: str, modality: str, classifier: str) -> np.ndarray:
-        """(k, k) counts; row = true motion, column = predicted, in the order of :attr:`labels`."""
+        """(k, k) decision counts; row = true motion, column = predicted, in the order of :attr:`labels`."""
         labels = self.labels
-        pred = np.searchsorted(labels, self.predictions(protocol, modality, classifier))
-        true = np.searchsorted(labels, self.trials.motion)
+        d = self.decisions(protocol, modality, classifier)
+        pred = np.clip(np.searchsorted(labels, d.y_pred), 0, labels.size - 1)
         cm = np.zeros((labels.size, labels.size), dtype=np.int64)
-        np.add.at(cm, (true, np.clip(pred, 0, labels.size - 1)), 1)
+        np.add.at(cm, (np.searchsorted(labels, d.y_true), pred), 1)
         return cm
 
     def per_motion(self, protocol: str, modality: str, classifier: str) -> np.ndarray:
-        """(k,) recognition rate of each motion."""
+        """(k,) recognition rate of each motion (0 for a motion never tested)."""
         cm = self.confusion(protocol, modality, classifier)
         return np.diag(cm) / np.maximum(cm.sum(axis=1), 1)
 
+    def _rates(self, protocol: str, modality: str, classifier: str, *by: np.ndarray) -> np.ndarray:
+        """Accuracy of the decisions in each cell of the per-trial codes ``by`` (NaN for empty cells)."""
+        d = self.decisions(protocol, modality, classifier)
+        shape = tuple(int(b.max()) + 1 for b in by)
+        cell = np.ravel_multi_index(tuple(b[d.trial] for b in by), shape)
+        size = int(np.prod(shape))
+        n = np.bincount(cell, minlength=size)
+        hit = np.bincount(cell, weights=(d.y_pred == d.y_true).astype(float), minlength=size)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return (hit / np.where(n > 0, n, np.nan)).reshape(shape)
+
     def per_subject(self, protocol: str, modality: str, classifier: str) -> np.ndarray:
-        """(S,) accuracy of each subject (order of :attr:`subjects`)."""
-        ok = self.predictions(protocol, modality, classifier) == self.trials.motion
-        return np.array([ok[self.trials.subject == s].mean() for s in self.subjects])
+        """(S,) accuracy of each subject (order of :attr:`subjects`; NaN for a subject not tested)."""
+        subj = np.searchsorted(self.subjects, self.trials.subject)
+        return self._rates(protocol, modality, classifier, subj)
 
     def per_subject_motion(self, protocol: str, modality: str, classifier: str) -> np.ndarray:
         """(S, k) rate of each motion for each subject (NaN where a subject lacks a motion)."""
-        ok = self.predictions(protocol, modality, classifier) == self.trials.motion
+        subj = np.searchsorted(self.subjects, self.trials.subject)
+        motion = np.searchsorted(self.labels, self.trials.motion)
         out = np.full((self.subjects.size, self.labels.size), np.nan)
-        for i, s in enumerate(self.subjects):
-            for j, m in enumerate(self.labels):
-                sel = (self.trials.subject == s) & (self.trials.motion == m)
-                if sel.any():
-                    out[i, j] = ok[sel].mean()
+        rates = self._rates(protocol, modality, classifier, subj, motion)
+        out[: rates.shape[0], : rates.shape[1]] = rates
         return out
+
+    def by_session_pair(
+        self, protocol: str, modality: str, classifier: str
+    ) -> list[tuple[int, int, float, int]]:
+        """(train session, test session, accuracy, decisions) pooled over subjects, sorted; the sessions
+        are -1 ("several") outside the cross-session protocol."""
+        pairs: dict[tuple[int, int], list[int]] = {}
+        for r in self._select(protocol, modality, classifier):
+            ok = r.y_pred == self.trials.motion[r.test_index]
+            acc = pairs.setdefault((r.train_session, r.test_session), [0, 0])
+            acc[0] += int(ok.sum())
+            acc[1] += int(ok.size)
+        return [(a, b, hit / n if n else float("nan"), n) for (a, b), (hit, n) in sorted(pairs.items())]
 
     def train_s(self, protocol: str, modality: str, classifier: str) -> float:
         """Training time summed over the folds, s (OvO/DAG/ADAG: the shared SVC's)."""
         return float(sum(r.train_s for r in self._select(protocol, modality, classifier)))
 
     def predict_s(self, protocol: str, modality: str, classifier: str) -> float:
-        """Prediction time of all test trials summed over the folds, s."""
+        """Prediction time of all test decisions summed over the folds, s."""
         return float(sum(r.predict_s for r in self._select(protocol, modality, classifier)))
 
     def processing_s(self, protocol: str, modality: str, classifier: str) -> float:
         """The paper's processing time: segmentation + features of the modality + prediction of every
-        trial once trained, s."""
+        decision once trained, s."""
         t = self.timing
         feat = {"semg": t.emg_features_s, "kinect": t.kinect_features_s}.get(
             modality, t.emg_features_s + t.kinect_features_s
@@ -315,39 +398,3 @@ class ExperimentResult:
         """Every (protocol, modality, classifier) that was run."""
         c = self.config
         return [(p, m, k) for p in c.protocols for m in c.modalities for k in c.classifiers]
-
-    def to_json(self) -> dict[str, Any]:
-        """Plain JSON-able dict: config, trials, derived rates per method, timing, order, predictions."""
-        methods = [
-            {
-                "protocol": p,
-                "modality": m,
-                "classifier": k,
-                "accuracy": self.accuracy(p, m, k),
-                "per_motion": self.per_motion(p, m, k).tolist(),
-                "per_subject": self.per_subject(p, m, k).tolist(),
-                "confusion": self.confusion(p, m, k).tolist(),
-                "train_s": self.train_s(p, m, k),
-                "predict_s": self.predict_s(p, m, k),
-                "processing_s": self.processing_s(p, m, k),
-                "predictions": self.predictions(p, m, k).tolist(),
-            }
-            for p, m, k in self.keys()
-        ]
-        cfg = {k: v for k, v in self.config.__dict__.items() if k != "kinect_params"}
-        cfg["kinect_params"] = repr(self.config.kinect_params or KinectFeatureParams())
-
-        def summary(s: OrderSummary) -> dict[str, Any]:
-            return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in s._asdict().items()}
-
-        return {
-            "config": cfg,
-            "labels": self.labels.tolist(),
-            "subjects": self.subjects.tolist(),
-            "trials": {k: v.tolist() for k, v in self.trials._asdict().items()},
-            "timing": self.timing._asdict(),
-            "methods": methods,
-            "order_sensitivity": {
-                p: {"dag": summary(o.dag), "adag": summary(o.adag)} for p, o in self.order.items()
-            },
-        }

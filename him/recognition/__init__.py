@@ -25,8 +25,11 @@ from him.recognition.model_file import (
     save_model,
 )
 from him.recognition.recognizer import MODES, SVM_CLASSIFIERS, Recognizer, classifier_for
+from him.recognition.thresholds import AUTO_EPS
+from him.recognition.trials import recording_unit, segment_recording
 
 __all__ = [
+    "AUTO_EPS",
     "EMG_LIMIT_UV",
     "MODALITIES",
     "MODEL_FORMAT",
@@ -48,7 +51,9 @@ __all__ = [
     "frame_kinect_vector",
     "kinect_trial_features",
     "load_model",
+    "recording_unit",
     "save_model",
+    "segment_recording",
     "trials_from_recording",
     "window_matrix",
 ]

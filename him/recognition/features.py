@@ -15,6 +15,12 @@ of trials to a feature matrix:
   any valid frame gets zeros and a fraction of 0: a flag the classifier can learn from, never NaN.
 * ``hybrid``: Eq. 26, the concatenation ``[semg, kinect]``.
 
+**ZC and SSC thresholds** (``zc_eps_uV``, ``ssc_eps_uV``): µV, (C,) arrays, or ``"auto"``, relative
+to the rest noise where the unit is unknown (:mod:`him.recognition.thresholds`).
+:func:`emg_trial_features` and :func:`window_matrix` resolve ``"auto"`` trial by trial;
+:class:`TrialFeatures` once, at ``fit``, from the training trials, and keeps those thresholds for every
+trial it transforms.
+
 The per-window features of teleoperation (:func:`window_matrix`) use the same Table 2 features over
 sliding windows inside each trial. With Kinect (``kinect`` / ``hybrid``), a window's Kinect part is the
 vector of Eq. 25 of *one* frame, the latest of its trial captured at or before the window's last sample
@@ -27,7 +33,7 @@ through the same function.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -42,26 +48,34 @@ from him.emg.features import (
     DEFAULT_FEATURES,
     SSC_EPS_UV,
     ZC_EPS_UV,
-    segment_features,
-    window_features,
     window_starts,
 )
-from him.emg.features import feature_names as emg_feature_names
 from him.errors import InvalidInputError, NotFittedYetError
 from him.recognition.checks import check_emg_range
+from him.recognition.emg_columns import (
+    EmgFeatures,
+    check_emg_features,
+    emg_columns,
+    emg_segment_vector,
+    emg_window_matrix,
+)
+from him.recognition.thresholds import AUTO_EPS, Eps, check_eps, fit_eps, trial_eps
 from him.recognition.trials import TRIAL_SOURCES, TrialData, TrialSet, check_trials, trials_from_recording
 
 __all__ = [
+    "AUTO_EPS",
     "MODALITIES",
     "TRIAL_SOURCES",
     "KinectFrame",
     "TrialData",
     "TrialFeatures",
     "TrialSet",
+    "check_eps",
     "check_modality",
     "emg_trial_features",
     "frame_kinect_vector",
     "kinect_trial_features",
+    "trial_eps",
     "trials_from_recording",
     "window_matrix",
 ]
@@ -95,19 +109,35 @@ def _trial_emg(t: TrialData, i: int) -> np.ndarray:
 
 def emg_trial_features(
     trials: Sequence[TrialData],
-    names: Iterable[str] = DEFAULT_FEATURES,
+    names: EmgFeatures = DEFAULT_FEATURES,
     *,
-    zc_eps_uV: float = ZC_EPS_UV,
-    ssc_eps_uV: float = SSC_EPS_UV,
+    zc_eps_uV: Eps = AUTO_EPS,
+    ssc_eps_uV: Eps = AUTO_EPS,
 ) -> np.ndarray:
-    """Table 2 features of each whole trial: (n_trials, C · F) float64, feature-major."""
-    names = tuple(names)
-    rows = [
-        segment_features(_trial_emg(t, i), names, zc_eps_uV=zc_eps_uV, ssc_eps_uV=ssc_eps_uV)
-        for i, t in enumerate(trials)
-    ]
+    """sEMG features of each whole trial: (n_trials, D) float64, feature-major.
+
+    ``names``: Table 2 names, or a feature set (:mod:`him.recognition.emg_columns`).
+
+    Each trial is read once as stored (float32 µV, or int16 counts), its samples checked on the way
+    (finite, within ±10⁶ µV) by :func:`him.emg.features.segment_features`. ``zc_eps_uV`` /
+    ``ssc_eps_uV``: µV, (C,) arrays, or ``"auto"`` resolved per trial (:func:`trial_eps`).
+
+    Raises:
+        InvalidInputError: a bad name or threshold; a trial that is not (n, C) with n ≥ 2, or with a
+            non-finite sample or one beyond ±10⁶ µV (trial, sample and channel named).
+    """
+    names = check_emg_features(names)
+    zc, ssc = check_eps(zc_eps_uV, "zc_eps_uV"), check_eps(ssc_eps_uV, "ssc_eps_uV")
+    rows = []
+    for i, t in enumerate(trials):
+        eps = {"zc_eps_uV": trial_eps(zc, t, ZC_EPS_UV), "ssc_eps_uV": trial_eps(ssc, t, SSC_EPS_UV)}
+        try:
+            rows.append(emg_segment_vector(t.emg_uV, names, **eps))
+        except InvalidInputError as err:
+            _trial_emg(t, i)  # a bad sample: raise its message in the recogniser's terms
+            raise InvalidInputError(f"trial {i}: {err}") from None
     if not rows:
-        return np.zeros((0, len(emg_feature_names(names, 1))))
+        return np.zeros((0, len(emg_columns(names, 1))))
     return np.vstack(rows)
 
 
@@ -213,10 +243,10 @@ def window_matrix(
     trials: Sequence[TrialData],
     window_s: float,
     step_s: float,
-    names: Iterable[str] = DEFAULT_FEATURES,
+    names: EmgFeatures = DEFAULT_FEATURES,
     *,
-    zc_eps_uV: float = ZC_EPS_UV,
-    ssc_eps_uV: float = SSC_EPS_UV,
+    zc_eps_uV: Eps = AUTO_EPS,
+    ssc_eps_uV: Eps = AUTO_EPS,
     modality: str = "semg",
     kinect_params: KinectFeatureParams | None = None,
     use_rgb: bool = True,
@@ -226,7 +256,8 @@ def window_matrix(
     Args:
         trials: the trials.
         window_s, step_s: window length and hop, s.
-        names, zc_eps_uV, ssc_eps_uV: the Table 2 features and their thresholds.
+        names, zc_eps_uV, ssc_eps_uV: the Table 2 features and their thresholds (``"auto"`` resolved
+            per trial, :func:`trial_eps`).
         modality: ``"semg"`` (Table 2 of each sEMG window), ``"kinect"`` (the Kinect columns of the
             window's frame, see the module docstring) or ``"hybrid"`` (both, sEMG first, Eq. 26).
         kinect_params: Kinect feature parameters (None: the defaults).
@@ -240,7 +271,8 @@ def window_matrix(
             and the window's); with Kinect, a trial with frames but without intrinsics or ``frame_t``.
     """
     check_modality(modality)
-    names = tuple(names)
+    names = check_emg_features(names)
+    zc, ssc = check_eps(zc_eps_uV, "zc_eps_uV"), check_eps(ssc_eps_uV, "ssc_eps_uV")
     blocks, owners = [], []
     for i, t in enumerate(trials):
         x = _trial_emg(t, i)
@@ -252,8 +284,8 @@ def window_matrix(
             )
         parts = []
         if modality in ("semg", "hybrid"):
-            kw = {"zc_eps_uV": zc_eps_uV, "ssc_eps_uV": ssc_eps_uV}
-            parts.append(window_features(x, t.fs, window_s, step_s, names, **kw))
+            kw = {"zc_eps_uV": trial_eps(zc, t, ZC_EPS_UV), "ssc_eps_uV": trial_eps(ssc, t, SSC_EPS_UV)}
+            parts.append(emg_window_matrix(x, t.fs, window_s, step_s, names, **kw))
         if modality in ("kinect", "hybrid"):
             ends = window_starts(x.shape[0], t.fs, window_s, step_s) + size
             parts.append(_kinect_windows(t, i, ends, kinect_params, use_rgb))
@@ -267,11 +299,14 @@ def window_matrix(
 class TrialFeatures(TransformerMixin, BaseEstimator):
     """Pipeline step: a sequence of :class:`TrialData` → (n_trials, D) features (module docstring).
 
-    Parameters: ``modality`` (one of :data:`MODALITIES`), ``emg_features`` (names of Table 2),
-    ``zc_eps_uV`` / ``ssc_eps_uV`` (µV), ``kinect_params`` (:class:`KinectFeatureParams` or None).
+    Parameters: ``modality`` (one of :data:`MODALITIES`), ``emg_features`` (Table 2 names or a feature set,
+    :mod:`him.recognition.emg_columns`),
+    ``zc_eps_uV`` / ``ssc_eps_uV`` (µV, or ``"auto"``: see the module docstring), ``kinect_params``
+    (:class:`KinectFeatureParams` or None).
 
     Attributes: ``n_channels_``, ``fs_`` (Hz) of the training trials; ``n_features_out_``;
-    ``uses_rgb_``, whether the Kinect features were fitted on colour frames.
+    ``uses_rgb_``, whether the Kinect features were fitted on colour frames; ``zc_eps_``, ``ssc_eps_``,
+    the thresholds in use (µV, or (C,) per channel where ``"auto"`` met trials of unknown unit).
 
     Colour: with colour, the hand is segmented by depth *and* the skin test of Eq. 16; without it, by
     depth alone, which gives other features. The Kinect and hybrid modalities therefore use colour iff
@@ -290,8 +325,8 @@ class TrialFeatures(TransformerMixin, BaseEstimator):
         self,
         modality: str = "hybrid",
         emg_features: tuple[str, ...] = DEFAULT_FEATURES,
-        zc_eps_uV: float = ZC_EPS_UV,
-        ssc_eps_uV: float = SSC_EPS_UV,
+        zc_eps_uV: Eps = AUTO_EPS,
+        ssc_eps_uV: Eps = AUTO_EPS,
         kinect_params: KinectFeatureParams | None = None,
     ) -> None:
         self.modality = modality
@@ -306,7 +341,7 @@ class TrialFeatures(TransformerMixin, BaseEstimator):
     def fit(self, X: Sequence[TrialData], y: npt.ArrayLike | None = None) -> TrialFeatures:
         """Record the channel count and sampling rate of the trials ``X``; return ``self``."""
         check_modality(self.modality)
-        emg_feature_names(self.emg_features, 1)  # raises on unknown names
+        check_emg_features(self.emg_features)  # raises on unknown names
         trials = check_trials(X)
         if not trials:
             raise InvalidInputError("X holds no trials; fitting needs at least one")
@@ -315,8 +350,17 @@ class TrialFeatures(TransformerMixin, BaseEstimator):
         self.fs_ = float(trials[0].fs)
         self.uses_rgb_ = self._fit_colour(trials)
         self._check_consistent(trials)
+        self.zc_eps_ = fit_eps(self.zc_eps_uV, "zc_eps_uV", trials, self.n_channels_, ZC_EPS_UV)
+        self.ssc_eps_ = fit_eps(self.ssc_eps_uV, "ssc_eps_uV", trials, self.n_channels_, SSC_EPS_UV)
         self.n_features_out_ = len(self.get_feature_names_out())
         return self
+
+    def thresholds(self) -> dict[str, float | np.ndarray]:
+        """``{"zc_eps_uV": …, "ssc_eps_uV": …}``, the thresholds of the fitted features."""
+        return {
+            "zc_eps_uV": getattr(self, "zc_eps_", self.zc_eps_uV),
+            "ssc_eps_uV": getattr(self, "ssc_eps_", self.ssc_eps_uV),
+        }
 
     def _fit_colour(self, trials: Sequence[TrialData]) -> bool:
         if self.modality == "semg":
@@ -363,11 +407,7 @@ class TrialFeatures(TransformerMixin, BaseEstimator):
         self._check_colour(trials)
         parts = []
         if self.modality in ("semg", "hybrid"):
-            parts.append(
-                emg_trial_features(
-                    trials, self.emg_features, zc_eps_uV=self.zc_eps_uV, ssc_eps_uV=self.ssc_eps_uV
-                )
-            )
+            parts.append(emg_trial_features(trials, self.emg_features, **self.thresholds()))
         if self.modality in ("kinect", "hybrid"):
             use_rgb = getattr(self, "uses_rgb_", True)  # without the attribute: colour as given
             parts.append(kinect_trial_features(trials, self._kparams(), use_rgb=use_rgb))
@@ -377,7 +417,7 @@ class TrialFeatures(TransformerMixin, BaseEstimator):
         """Names of the output columns, e.g. ``MAV_ch0`` …, ``dist_s00`` …, ``kinect_valid_fraction``."""
         names: list[str] = []
         if self.modality in ("semg", "hybrid"):
-            names += emg_feature_names(self.emg_features, getattr(self, "n_channels_", 1))
+            names += emg_columns(self.emg_features, getattr(self, "n_channels_", 1))
         if self.modality in ("kinect", "hybrid"):
             names += [*kinect_feature_names(self._kparams()), "kinect_valid_fraction"]
         return np.asarray(names, dtype=object)

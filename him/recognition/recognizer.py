@@ -49,11 +49,11 @@ from sklearn.preprocessing import StandardScaler
 from him._validation import check_finite, format_choices
 from him.classify.baselines import CLASSIFIER_NAMES, make_classifier
 from him.depth.features import KinectFeatureParams
-from him.emg.features import DEFAULT_FEATURES, SSC_EPS_UV, ZC_EPS_UV, segment_features, window_features
-from him.emg.features import feature_names as emg_feature_names
+from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError, NotFittedYetError
 from him.motions import MOTION_NAMES
 from him.recognition.checks import check_emg_range, check_labels, check_number
+from him.recognition.emg_columns import check_emg_features, emg_segment_vector, emg_window_matrix
 from him.recognition.features import (
     KinectFrame,
     TrialData,
@@ -64,6 +64,7 @@ from him.recognition.features import (
 )
 from him.recognition.model_file import load_model, save_model
 from him.recognition.stored import encode_pair_params, restore_loaded
+from him.recognition.thresholds import AUTO_EPS, check_eps
 from him.recognition.trials import check_trials
 
 __all__ = ["MODES", "SVM_CLASSIFIERS", "Recognizer", "classifier_for"]
@@ -106,8 +107,12 @@ class Recognizer(ClassifierMixin, BaseEstimator):
             ``"auto"``; ignored by knn and fcm.
         order: node order of ADAG / DAG (a permutation of the labels), None for sorted.
         classifier_params: further keywords of the classifier's factory, or None.
-        emg_features: Table 2 feature names, in column order.
-        zc_eps_uV, ssc_eps_uV: ZC and SSC thresholds ε, µV, >= 0.
+        emg_features: Table 2 feature names, in column order, or a feature-set string such as
+            ``"tdpsd+logvar"`` (:mod:`him.recognition.emg_columns`, :mod:`him.emg.feature_sets`).
+        zc_eps_uV, ssc_eps_uV: ZC and SSC thresholds ε, µV, >= 0, or ``"auto"`` (the default): relative
+            to the rest noise of training trials of unknown unit (their ``rest_rms_uV``), else 2 µV, so
+            that models of sEMG in µV are those of ε = 2 µV exactly; resolved at ``fit``
+            (:mod:`him.recognition.thresholds`) and kept for every later window and trial.
         window_s, step_s: window length and hop of the window mode, s, > 0.
         kinect_params: Kinect feature parameters (None: the defaults).
         class_names: names indexed by label (None: :data:`him.motions.MOTION_NAMES`); integer labels
@@ -138,8 +143,8 @@ class Recognizer(ClassifierMixin, BaseEstimator):
         order: npt.ArrayLike | None = None,
         classifier_params: dict[str, Any] | None = None,
         emg_features: tuple[str, ...] = DEFAULT_FEATURES,
-        zc_eps_uV: float = ZC_EPS_UV,
-        ssc_eps_uV: float = SSC_EPS_UV,
+        zc_eps_uV: float | str = AUTO_EPS,
+        ssc_eps_uV: float | str = AUTO_EPS,
         window_s: float = 0.2,
         step_s: float = 0.05,
         kinect_params: KinectFeatureParams | None = None,
@@ -178,11 +183,9 @@ class Recognizer(ClassifierMixin, BaseEstimator):
             check_number(self.gamma, "gamma")
         check_number(self.window_s, "window_s")
         check_number(self.step_s, "step_s")
-        check_number(self.zc_eps_uV, "zc_eps_uV", inclusive=True)
-        check_number(self.ssc_eps_uV, "ssc_eps_uV", inclusive=True)
-        if isinstance(self.emg_features, str):
-            raise InvalidInputError(f"emg_features must be a sequence of names, got {self.emg_features!r}")
-        emg_feature_names(self.emg_features, 1)  # raises on unknown names
+        check_eps(self.zc_eps_uV, "zc_eps_uV")
+        check_eps(self.ssc_eps_uV, "ssc_eps_uV")
+        check_emg_features(self.emg_features)  # raises on unknown names
         if self.kinect_params is not None and not isinstance(self.kinect_params, KinectFeatureParams):
             got = type(self.kinect_params).__name__
             raise InvalidInputError(f"kinect_params must be a KinectFeatureParams or None, got {got}")
@@ -207,7 +210,11 @@ class Recognizer(ClassifierMixin, BaseEstimator):
             params.setdefault("algorithm", "brute")  # see the module docstring
         clf = classifier_for(self.classifier, self.C, self.gamma, self.order, **params)
         features = TrialFeatures(
-            self.modality, tuple(self.emg_features), self.zc_eps_uV, self.ssc_eps_uV, self.kinect_params
+            self.modality,
+            check_emg_features(self.emg_features),
+            self.zc_eps_uV,
+            self.ssc_eps_uV,
+            self.kinect_params,
         )
         return Pipeline([("features", features), ("scale", StandardScaler()), ("classifier", clf)])
 
@@ -238,13 +245,17 @@ class Recognizer(ClassifierMixin, BaseEstimator):
         names = MOTION_NAMES if self.class_names is None else tuple(self.class_names)
         return [names[c] if 0 <= int(c) < len(names) else str(c) for c in classes]
 
-    def _emg_kw(self) -> dict[str, Any]:
-        return {"names": tuple(self.emg_features), "zc_eps_uV": self.zc_eps_uV, "ssc_eps_uV": self.ssc_eps_uV}
+    def _emg_kw(self, pipe: Pipeline | None = None) -> dict[str, Any]:
+        """Feature names and the fitted ZC/SSC thresholds (``"auto"`` resolved at ``fit``)."""
+        feats = (self.pipeline_ if pipe is None else pipe).named_steps["features"]
+        return {"features": check_emg_features(self.emg_features), **feats.thresholds()}
 
     def _window_kw(self, pipe: Pipeline) -> dict[str, Any]:
         feats = pipe.named_steps["features"]
         kw = {"modality": self.modality, "kinect_params": self.kinect_params}
-        return {**self._emg_kw(), **kw, "use_rgb": getattr(feats, "uses_rgb_", True)}
+        emg = self._emg_kw(pipe)
+        emg["names"] = emg.pop("features")
+        return {**emg, **kw, "use_rgb": getattr(feats, "uses_rgb_", True)}
 
     def _check_fitted(self, what: str) -> None:
         if not hasattr(self, "pipeline_"):
@@ -333,7 +344,7 @@ class Recognizer(ClassifierMixin, BaseEstimator):
             )
         parts = []
         if self.modality in ("semg", "hybrid"):
-            parts.append(segment_features(x, **self._emg_kw()))
+            parts.append(emg_segment_vector(x, **self._emg_kw()))
         if self.modality in ("kinect", "hybrid"):
             parts.append(self.frame_vector(frame) if kinect_vector is None else kinect_vector)
         return np.concatenate(parts)
@@ -369,7 +380,7 @@ class Recognizer(ClassifierMixin, BaseEstimator):
                 f"signal has {x.shape[0]} samples, shorter than one window of {self.window_samples_} samples "
                 f"({self.window_s} s at {self.fs_:g} Hz)"
             )
-        W = window_features(x, self.fs_, self.window_s, self.step_s, **self._emg_kw())
+        W = emg_window_matrix(x, self.fs_, self.window_s, self.step_s, **self._emg_kw())
         return self.pipeline_[1:].predict(W)
 
     # -- persistence -----------------------------------------------------------------------------

@@ -3,6 +3,26 @@
 A trial is a :class:`TrialData`: its sEMG in µV with the sampling rate, and the Kinect crops taken
 while it was performed. :func:`trials_from_recording` cuts a :class:`~him.data.Recording` into trials,
 either by its ground-truth trial table or by the segmentation of Eq. 12–15.
+
+:func:`segment_recording` is the one place that segments a whole recording, with defaults that work
+whatever the unit of its sEMG (:func:`recording_unit`):
+
+* **Threshold from rest.** Eq. 12 is calibrated on the recording's rest-labelled samples (the median
+  over their 3 s windows, less half a second after each motion for the lag of cue-based labels;
+  :func:`him.emg.calibration.calibrate_rest_threshold`); a recording without rest labels calibrates on
+  its first ``calibration_s``, which must be rest.
+* **Clip by unit.** The paper's 30–100 µV per channel for sEMG in µV; for counts of unknown unit the
+  rest clip, between the 50th and 80th percentiles of the rest's own envelope
+  (:func:`him.emg.calibration.clip_for_unit`). Both are documented and measured in
+  :mod:`him.emg.calibration`.
+* **The channel sum first.** The int16 counts are summed exactly (:func:`him.emg.segmentation.sum_counts`)
+  and only the sum is high-passed at 20 Hz (removing the DC offsets that would add up in it) and
+  segmented (:func:`him.emg.segmentation.segment_sum`): by linearity the same signal as the sum of the
+  high-passed channels, at the cost of one pass over the stored samples.
+
+For recordings of unknown unit each trial carries ``rest_rms_uV``, the per-channel RMS of the
+high-passed rest, from which ``zc_eps_uV="auto"`` / ``ssc_eps_uV="auto"`` set the ZC and SSC thresholds
+(:func:`him.emg.features.eps_from_rest`).
 """
 
 from __future__ import annotations
@@ -16,16 +36,32 @@ import numpy as np
 from him._validation import format_choices
 from him.data.recording import Recording
 from him.depth.camera import CameraIntrinsics
-from him.emg.filters import filter_emg
-from him.emg.segmentation import segment
+from him.emg.calibration import calibrate_rest_threshold, check_emg_unit, clip_for_unit, rest_runs
+from him.emg.envelope import CALIBRATION_S
+from him.emg.filters import EMGFilter
+from him.emg.segmentation import Segment, segment_sum, sum_counts
 from him.errors import InvalidInputError
 
-__all__ = ["TRIAL_SOURCES", "TrialData", "TrialSet", "check_trials", "trials_from_recording"]
+__all__ = [
+    "REST_SOURCES",
+    "SEGMENT_HIGHPASS_HZ",
+    "TRIAL_SOURCES",
+    "TrialData",
+    "TrialSet",
+    "check_trials",
+    "recording_unit",
+    "segment_recording",
+    "trials_from_recording",
+]
 
 logger = logging.getLogger(__name__)
 
 TRIAL_SOURCES: tuple[str, ...] = ("trials", "segmentation")
 """Where :func:`trials_from_recording` takes trial boundaries from."""
+REST_SOURCES: tuple[str, ...] = ("labels", "start")
+"""Where :func:`segment_recording` calibrates the threshold: the rest labels, or the first seconds."""
+SEGMENT_HIGHPASS_HZ = 20.0
+"""Edge of the high-pass applied to the channel sum before segmenting, Hz."""
 
 
 class TrialData(NamedTuple):
@@ -41,6 +77,10 @@ class TrialData(NamedTuple):
         frame_t: (k,) float64 capture time of each frame, s from the trial's first EMG sample (may be
             negative for a frame just before it), or None when unknown; the window mode with Kinect
             features needs it.
+        rest_rms_uV: (C,) float64 RMS of each channel over the rest of the trial's recording (20 Hz
+            high-passed), in the unit of ``emg_uV``; set by :func:`trials_from_recording` for
+            recordings of unknown unit (``emg_unit="counts"``), where the ZC/SSC thresholds
+            ``"auto"`` follow it; None for sEMG in µV, where they keep their µV values.
     """
 
     emg_uV: np.ndarray
@@ -50,6 +90,7 @@ class TrialData(NamedTuple):
     intrinsics: CameraIntrinsics | None = None
     crop_origin: np.ndarray | None = None
     frame_t: np.ndarray | None = None
+    rest_rms_uV: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -77,43 +118,161 @@ def _frames(rec: Recording, idx: np.ndarray, start: int) -> dict:
     }
 
 
-def trials_from_recording(rec: Recording, *, source: str = "trials", **segment_kwargs: float) -> TrialSet:
+def recording_unit(rec: Recording) -> str:
+    """The unit of ``rec``'s sEMG, one of :data:`him.emg.calibration.EMG_UNITS`.
+
+    ``attrs["emg_unit"]`` when present; else ``"counts"`` when a free-text ``attrs["emg_units"]`` speaks
+    of counts (as the Myo loader's did), else ``"uV"``.
+
+    Raises:
+        InvalidInputError: an ``emg_unit`` that is not one of the units.
+    """
+    unit = rec.attrs.get("emg_unit")
+    if unit is not None:
+        return check_emg_unit(unit)
+    legacy = rec.attrs.get("emg_units")
+    return "counts" if isinstance(legacy, str) and "count" in legacy.lower() else "uV"
+
+
+def _high_passed_sum(rec: Recording) -> np.ndarray:
+    """The recording's channel sum, µV, high-passed at :data:`SEGMENT_HIGHPASS_HZ`: (n,) float64."""
+    u = sum_counts(rec.emg)
+    u *= rec.scale_uV
+    hp = EMGFilter(rec.fs, (SEGMENT_HIGHPASS_HZ, None), notch_hz=None, n_channels=1)
+    return hp.process(u[:, None])[:, 0]
+
+
+def segment_recording(
+    rec: Recording,
+    *,
+    threshold_uV: float | None = None,
+    rest: str = "labels",
+    calibration_s: float = CALIBRATION_S,
+    clip_uV: tuple[float, float] | str | None = "auto",
+    window_s: float = 0.05,
+    hold_s: float = 0.0125,
+    min_duration_s: float = 0.3,
+    wave_ratio: float = 0.5,
+) -> list[Segment]:
+    """Segments of a whole recording (Eq. 12–15), calibrated from its rest (see the module docstring).
+
+    Args:
+        rec: the recording.
+        threshold_uV: threshold T on the moving RMS of the channel sum, in the unit of the sEMG; None
+            calibrates it.
+        rest: ``"labels"`` calibrates on the rest-labelled samples (on the first ``calibration_s`` when
+            the recording has none), ``"start"`` on the first ``calibration_s``.
+        calibration_s: the Eq. 12 sample, s (the paper's 3 s).
+        clip_uV: ``"auto"`` (the clip of :func:`recording_unit`'s unit), or as in
+            :func:`him.emg.segmentation.segment`.
+        window_s, hold_s, min_duration_s, wave_ratio: as in :class:`him.emg.segmentation.Segmenter`.
+
+    Returns:
+        The accepted segments in time order (sample indices of ``rec``).
+
+    Raises:
+        InvalidInputError: an unknown ``rest`` or unit, or as :func:`him.emg.segmentation.segment_sum`.
+    """
+    if rest not in REST_SOURCES:
+        raise InvalidInputError(f"unknown rest {rest!r}; expected one of: {format_choices(REST_SOURCES)}")
+    if isinstance(clip_uV, str) and clip_uV == "auto":
+        clip_uV = clip_for_unit(recording_unit(rec))
+    kw = {"window_s": window_s, "hold_s": hold_s, "min_duration_s": min_duration_s, "wave_ratio": wave_ratio}
+    u = _high_passed_sum(rec)
+    if threshold_uV is None and rest == "labels":
+        runs = rest_runs(rec.emg_label, rec.fs)
+        if runs.size:
+            threshold_uV = calibrate_rest_threshold(
+                u,
+                rec.fs,
+                rec.n_channels,
+                runs,
+                calibration_s=calibration_s,
+                clip_uV=clip_uV,
+                window_s=window_s,
+            )
+        else:
+            logger.info(
+                "subject %d: no rest labels; calibrating on the first %g s", rec.subject_id, calibration_s
+            )
+    return segment_sum(
+        u,
+        rec.fs,
+        rec.n_channels,
+        threshold_uV=threshold_uV,
+        calibration_s=calibration_s,
+        clip_uV=clip_uV,
+        **kw,
+    )
+
+
+def _rest_rms(rec: Recording) -> np.ndarray | None:
+    """(C,) RMS of each high-passed channel over the recording's rest runs, or None without rest."""
+    runs = rest_runs(rec.emg_label, rec.fs)
+    total = np.zeros(rec.n_channels)
+    count = 0
+    for a, b in runs:
+        hp = EMGFilter(rec.fs, (SEGMENT_HIGHPASS_HZ, None), notch_hz=None).process(rec.emg[a:b])
+        total += np.einsum("ij,ij->j", hp, hp)
+        count += b - a
+    return np.sqrt(total / count) * rec.scale_uV if count else None
+
+
+def trials_from_recording(
+    rec: Recording,
+    *,
+    source: str = "trials",
+    segments: Sequence[Segment] | None = None,
+    **segment_kwargs: object,
+) -> TrialSet:
     """Cut a recording into trials.
 
     Args:
         rec: the recording.
         source: ``"trials"`` uses the ground-truth trial table (frames by ``frame_trial``);
-            ``"segmentation"`` runs :func:`him.emg.segmentation.segment` on the recording (on a 20 Hz
-            high-passed copy, to remove DC offsets from the channel sum; features are then taken from
-            the unfiltered µV inside each segment). A segment is labelled with the motion of the
+            ``"segmentation"`` the segments of :func:`segment_recording` (threshold from the rest,
+            clip by unit, 20 Hz high-pass of the channel sum; features are then taken from the
+            unfiltered µV inside each segment). A segment is labelled with the motion of the
             ground-truth trial it overlaps most; segments that overlap no trial (false detections)
             are dropped and counted in the log. Frames are those whose ``frame_t`` lies inside the
             segment.
-        segment_kwargs: keywords of :func:`him.emg.segmentation.segment` (``threshold_uV``, ``window_s``, …).
+        segments: with ``source="segmentation"``, segments already found by :func:`segment_recording`
+            (which then is not run again).
+        segment_kwargs: keywords of :func:`segment_recording` (``threshold_uV``, ``window_s``, …).
 
     Returns:
         A :class:`TrialSet`; for a recording without any motion, empty lists and arrays (not an error).
+        Trials of a recording whose unit is ``"counts"`` carry ``rest_rms_uV``.
 
     Raises:
-        InvalidInputError: an unknown ``source``.
+        InvalidInputError: an unknown ``source``, or segments given with ``source="trials"``.
     """
     if source not in TRIAL_SOURCES:
         raise InvalidInputError(
             f"unknown source {source!r}; expected one of: {format_choices(TRIAL_SOURCES)}"
         )
-    emg = rec.emg_uV()
+    if segments is not None and source != "segmentation":
+        raise InvalidInputError(f"segments are the trials of source='segmentation', not of {source!r}")
+    scale = np.float32(rec.scale_uV)
+
+    def emg(a: int, b: int) -> np.ndarray:  # as rec.emg_uV()[a:b], converting only the trial
+        return rec.emg[a:b].astype(np.float32) * scale
+
+    rest_rms = _rest_rms(rec) if recording_unit(rec) == "counts" else None
+    extra = {} if rest_rms is None else {"rest_rms_uV": rest_rms}
     trials: list[TrialData] = []
     labels: list[int] = []
     reps: list[int] = []
     if source == "trials":
         for i in range(rec.n_trials):
             t = rec.trial(i)
-            trials.append(TrialData(emg[t.samples], rec.fs, **_frames(rec, t.frames, t.samples.start)))
+            x = emg(t.samples.start, t.samples.stop)
+            trials.append(TrialData(x, rec.fs, **_frames(rec, t.frames, t.samples.start), **extra))
             labels.append(t.motion)
             reps.append(t.repetition)
     else:
-        high_passed = filter_emg(emg, rec.fs, (20.0, None), notch_hz=None)
-        segments = segment(high_passed, rec.fs, **segment_kwargs)
+        if segments is None:
+            segments = segment_recording(rec, **segment_kwargs)
         starts, stops = rec.trials["start"].astype(np.int64), rec.trials["stop"].astype(np.int64)
         dropped = 0
         for s in segments:
@@ -123,7 +282,7 @@ def trials_from_recording(rec: Recording, *, source: str = "trials", **segment_k
                 continue
             j = int(np.argmax(overlap))
             idx = np.flatnonzero((rec.frame_t >= s.start / rec.fs) & (rec.frame_t < s.stop / rec.fs))
-            trials.append(TrialData(emg[s.start : s.stop], rec.fs, **_frames(rec, idx, s.start)))
+            trials.append(TrialData(emg(s.start, s.stop), rec.fs, **_frames(rec, idx, s.start), **extra))
             labels.append(int(rec.trials["motion"][j]))
             reps.append(int(rec.trials["repetition"][j]))
         if dropped:

@@ -15,7 +15,8 @@ The online recogniser votes over windows and rejects votes it is not sure of, so
 * ``ovr`` (one-versus-rest SVMs): the share of the k binary SVMs that agree with the answer: the
   winner's SVM says "this class" (decision value > 0) and every other says "not mine" (< 0).
 * ``knn``: the share of the k nearest neighbours that carry the predicted label.
-* ``fcm``: the summed fuzzy membership of the clusters named with the predicted label.
+* ``lda``: the posterior probability of the predicted class.
+* ``fcm``, ``fcm_seeded``: the summed fuzzy membership of the clusters named with the predicted label.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import functools
 from typing import Any
 
 import numpy as np
+from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.multiclass import OneVsRestClassifier
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.svm import SVC
@@ -121,11 +123,12 @@ class WindowClassifier:
             OneVsRestClassifier,
             KNeighborsClassifier,
             FuzzyCMeansClassifier,
+            LinearDiscriminantAnalysis,
         )
         if not isinstance(classifier, known):
             raise InvalidInputError(
                 f"no confidence is defined for a {type(classifier).__name__}; expected one of the "
-                "classifiers of him.classify.make_classifier (ADAG, DAG, OvO SVC, OvR, knn, FCM)"
+                "classifiers of him.classify.make_classifier (ADAG, DAG, OvO SVC, OvR, knn, FCM, LDA)"
             )
         self.classifier = classifier
         svc = classifier if isinstance(classifier, SVC) else getattr(classifier, "svc_", None)
@@ -152,7 +155,7 @@ class WindowClassifier:
             rows = np.arange(d.shape[0])
             agree = (d < 0).sum(axis=1) - (d[rows, idx] < 0) + (d[rows, idx] > 0)
             return idx, agree / d.shape[1]
-        if isinstance(clf, KNeighborsClassifier):
+        if isinstance(clf, KNeighborsClassifier | LinearDiscriminantAnalysis):
             p = clf.predict_proba(Z)
             idx = np.argmax(p, axis=1)
             return idx, p[np.arange(p.shape[0]), idx]

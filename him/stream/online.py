@@ -9,8 +9,12 @@ on a live stream, chunk by chunk:
    state carried across chunks), the filter the offline segmentation applies before Eq. 12–15.
 2. **Threshold.** ``threshold_uV``, or Eq. 12 (:func:`~him.emg.segmentation.calibrate_threshold`, as
    offline) on the first ``calibration_s`` seconds of accepted samples. **The stream must start at
-   rest.** No decision is made while calibrating; the segmenter then runs over the calibration samples
-   too, so its segments are those of :func:`~him.emg.segmentation.segment` on the same signal.
+   rest.** By default (``clip_uV="auto"``) the threshold is clipped to the paper's 30–100 µV per channel
+   for sEMG in µV, and to percentiles of the rest's own envelope for sEMG of unknown unit
+   (:mod:`him.emg.calibration`): a replayed recording whose ``emg_unit`` is ``"counts"``, as the raw
+   values of a Myo armband, whose rest noise lies far below the µV clip. No decision is made while
+   calibrating; the segmenter then runs over the calibration samples too, so its segments are those
+   of :func:`~him.emg.segmentation.segment` on the same signal.
 3. **Segments.** :class:`~him.emg.segmentation.Segmenter` finds onsets and offsets. Rest is the state
    outside a segment, so a quiet stream never makes a decision.
 4. **Windows.** At every hop of the model's ``step_s`` on the stream's sample clock (window ends at
@@ -54,12 +58,13 @@ from typing import Any
 import numpy as np
 
 from him.depth.camera import CameraIntrinsics
+from him.emg.calibration import clip_for_unit
 from him.emg.filters import EMGFilter
-from him.emg.segmentation import THRESHOLD_RANGE_UV
 from him.errors import InvalidInputError, NotFittedYetError
 from him.motions import REST_LABEL
 from him.recognition.checks import EMG_LIMIT_UV, check_number
 from him.recognition.recognizer import Recognizer
+from him.recognition.trials import recording_unit
 from him.stream.confidence import WindowClassifier
 from him.stream.online_buffers import LatestFrame, WindowBuffer
 from him.stream.online_segments import StreamSegmenter
@@ -72,6 +77,10 @@ __all__ = ["DECISION_KINDS", "Decision", "OnlineRecognizer"]
 _UNIT_SCALE = {"uV": 1.0, "mV": 1e3, "V": 1e6}
 
 
+def _is_auto(clip: object) -> bool:
+    return isinstance(clip, str) and clip == "auto"
+
+
 class OnlineRecognizer:
     """A fitted window-mode :class:`Recognizer` run on a stream (see the module docstring).
 
@@ -80,7 +89,10 @@ class OnlineRecognizer:
         threshold_uV: segmentation threshold on the moving RMS of the channel sum, µV; None calibrates
             it from the start of the stream, which must be rest.
         calibration_s: length of the calibration sample, s.
-        clip_uV: per-channel clip range of the calibrated threshold, µV (None: unclipped).
+        clip_uV: clip of the calibrated threshold: ``"auto"`` (the clip of the stream's unit: the
+            paper's 30–100 µV per channel for µV, the rest clip ``"rest"`` for a replayed recording of
+            unknown unit; µV until :meth:`check_source` tells otherwise), a (low, high) range per
+            channel in µV, ``"rest"``, or None (unclipped).
         vote_n: windows per vote, ≥ 1.
         min_confidence: votes of lower confidence are rejected, in [0, 1]. The default 0.4 comes from
             the synthetic ``paper`` data (``benchmarks/bench_online.py``): the same first-decision
@@ -113,7 +125,7 @@ class OnlineRecognizer:
         *,
         threshold_uV: float | None = None,
         calibration_s: float = 3.0,
-        clip_uV: tuple[float, float] | None = THRESHOLD_RANGE_UV,
+        clip_uV: tuple[float, float] | str | None = "auto",
         vote_n: int = 3,
         min_confidence: float = 0.4,
         min_in_segment_s: float = 0.1,
@@ -153,10 +165,11 @@ class OnlineRecognizer:
         self.vote_n, self.min_confidence = int(vote_n), float(min_confidence)
         if highpass_hz is not None:
             EMGFilter(self.fs, (highpass_hz, None), notch_hz=None)  # validates the edge
+        self._clip = clip_uV
         self._seg_args = {
             "threshold_uV": threshold_uV,
             "calibration_s": calibration_s,
-            "clip_uV": clip_uV,
+            "clip_uV": clip_for_unit("uV") if _is_auto(clip_uV) else clip_uV,
             "segmenter": {
                 "window_s": envelope_s,
                 "hold_s": hold_s,
@@ -218,7 +231,9 @@ class OnlineRecognizer:
         """Check that ``source`` fits the model before streaming; adopt its units and camera.
 
         Samples in mV or V are scaled to µV; a :class:`ReplaySource` serving frames gives the crop
-        intrinsics of hybrid and Kinect models when ``camera`` was not given.
+        intrinsics of hybrid and Kinect models when ``camera`` was not given. With ``clip_uV="auto"``
+        a replayed recording of unknown unit (:func:`~him.recognition.trials.recording_unit`
+        ``"counts"``) takes the rest clip; the segmenter is rebuilt for it if the stream has not begun.
 
         Raises:
             InvalidInputError: not a Source; a sampling rate, channel count or units (raw counts) other
@@ -241,6 +256,12 @@ class OnlineRecognizer:
                 f"one of: {', '.join(_UNIT_SCALE)} (scale raw counts to µV first)"
             )
         self._scale = _UNIT_SCALE[source.units]
+        if _is_auto(self._clip):
+            unit = recording_unit(source.recording) if isinstance(source, ReplaySource) else "uV"
+            if clip_for_unit(unit) != self._seg_args["clip_uV"]:
+                self._seg_args["clip_uV"] = clip_for_unit(unit)
+                if self.position == 0:
+                    self._segments = StreamSegmenter(self.fs, self.n_channels, **self._seg_args)
         if self._kinect and isinstance(source, ReplaySource) and source.frames:
             rec = source.recording
             self._frame.adopt_camera(

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from sklearn.base import clone
 from sklearn.datasets import make_blobs
+from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from sklearn.exceptions import NotFittedError
 from sklearn.model_selection import cross_val_score
 from sklearn.multiclass import OneVsRestClassifier
@@ -27,7 +28,9 @@ from him.classify import (
 from him.errors import InvalidInputError
 
 
-@parametrize_with_checks([ADAGClassifier(), DAGClassifier(), FuzzyCMeansClassifier()])
+@parametrize_with_checks(
+    [ADAGClassifier(), DAGClassifier(), FuzzyCMeansClassifier(), FuzzyCMeansClassifier(init="class_means")]
+)
 def test_sklearn_estimator_contract(estimator, check) -> None:
     check(estimator)
 
@@ -206,7 +209,7 @@ def test_fcm_few_samples_and_bad_params() -> None:
 
 
 def test_make_classifier_builds_each_baseline() -> None:
-    assert CLASSIFIER_NAMES == ("adag", "dag", "ovo", "ovr", "knn", "fcm")
+    assert CLASSIFIER_NAMES == ("adag", "dag", "ovo", "ovr", "knn", "fcm", "fcm_seeded", "lda")
     ovo = make_classifier("ovo", C=4.0, gamma=0.5)
     assert isinstance(ovo, SVC) and ovo.decision_function_shape == "ovo" and ovo.C == 4.0
     ovr = make_classifier("ovr", C=2.0)
@@ -215,6 +218,8 @@ def test_make_classifier_builds_each_baseline() -> None:
     assert isinstance(make_classifier("adag", C=3.0), ADAGClassifier)
     assert isinstance(make_classifier("dag"), DAGClassifier)
     assert make_classifier("fcm").n_clusters == 10
+    assert make_classifier("fcm_seeded").init == "class_means"
+    assert isinstance(make_classifier("lda"), LinearDiscriminantAnalysis)
     with pytest.raises(
         InvalidInputError, match="unknown classifier 'svm'; expected one of: adag, dag, ovo, ovr"
     ):
@@ -245,3 +250,18 @@ def test_order_sensitivity_errors() -> None:
         InvalidInputError, match=r"y_test must have shape \(60,\) to match X_test; got \(59,\)"
     ):
         order_sensitivity(svc, X, y[:-1])
+
+
+def test_seeded_fcm_has_one_cluster_per_class_named_by_its_seed() -> None:
+    X, y = _blobs(4, 1.0)
+    y = np.array(["a", "b", "c", "d"])[y]
+    est = FuzzyCMeansClassifier(n_clusters=10, init="class_means").fit(X, y)
+    assert est.n_clusters_ == 4 and est.cluster_labels_.tolist() == ["a", "b", "c", "d"]
+    means = np.array([X[y == c].mean(axis=0) for c in "abcd"])
+    # the iterations move each centre only a little from its class mean on well-separated blobs
+    assert np.abs(est.cluster_centers_ - means).max() < 0.5
+    assert est.score(X, y) > 0.98
+    with pytest.raises(
+        InvalidInputError, match=r"unknown init 'kmeans'; expected one of: random, class_means$"
+    ):
+        FuzzyCMeansClassifier(init="kmeans").fit(X, y)

@@ -149,7 +149,7 @@ def test_flat_rest_sample_without_clip_explains_itself():
         calibrate_threshold(X, FS, duration_s=1e-4)
 
 
-@pytest.mark.parametrize("eps", ["x", None, [2.0], True, 2j, -1.0, np.nan, np.inf])
+@pytest.mark.parametrize("eps", ["x", None, True, 2j, -1.0, np.nan, np.inf])
 @pytest.mark.parametrize("name", ["zc_eps_uV", "ssc_eps_uV"])
 def test_feature_thresholds_must_be_numbers(name, eps):
     match = rf"{name} must be (a real number \(finite and ≥ 0 µV\)|finite and ≥ 0 µV), got"
@@ -159,6 +159,18 @@ def test_feature_thresholds_must_be_numbers(name, eps):
     bad[5, 3] = np.nan  # the parameters are checked before the samples
     with pytest.raises(InvalidInputError, match=match):
         window_features(bad, FS, **{name: eps})
+
+
+@pytest.mark.parametrize("name", ["zc_eps_uV", "ssc_eps_uV"])
+def test_per_channel_thresholds_need_one_per_channel(name):
+    with pytest.raises(InvalidInputError, match=rf"{name} has 1 values; emg_uV has 16 channels"):
+        segment_features(X, **{name: [2.0]})
+    with pytest.raises(InvalidInputError, match=rf"{name}\[1\] = -1\.0; every threshold must be finite"):
+        window_features(X, FS, **{name: [2.0, -1.0]})
+    with pytest.raises(
+        InvalidInputError, match=rf"{name} must be a number ≥ 0 µV or a \(n_channels,\) array"
+    ):
+        segment_features(X, **{name: np.ones((2, 16))})
 
 
 @pytest.mark.parametrize(
@@ -199,7 +211,10 @@ def test_counts_must_be_integers(n):
         ({"wave_ratio": 0.0}, r"wave_ratio must be in \(0, 1\], got 0\.0"),
         ({"threshold_uV": "x"}, "threshold_uV must be a number > 0, got 'x'"),
         ({"calibration_s": 0.0}, "calibration_s must be finite and > 0"),
-        ({"clip_uV": 5}, r"clip_uV must be \(low, high\) µV with 0 < low ≤ high < inf, or None; got 5"),
+        (
+            {"clip_uV": 5},
+            r"clip_uV must be \(low, high\) µV with 0 < low ≤ high < inf, 'rest' or None; got 5",
+        ),
         ({"clip_uV": (30.0,)}, r"clip_uV must be \(low, high\).*got \(30\.0,\)"),
         ({"clip_uV": ("a", "b")}, r"clip_uV must be \(low, high\)"),
         ({"clip_uV": (0.0, 100.0)}, r"clip_uV must be \(low, high\)"),

@@ -32,7 +32,7 @@ from him.evaluation.results import ExperimentConfig
         ({"gamma": -1.0}, "gamma must be finite and > 0, got -1.0"),
         ({"zc_eps_uV": -0.5}, "zc_eps_uV must be finite and >= 0, got -0.5"),
         ({"ssc_eps_uV": None}, "ssc_eps_uV must be a number >= 0, got None"),
-        ({"emg_features": "MAV"}, "emg_features must be a sequence of names, got 'MAV'"),
+        ({"emg_features": "MAV"}, "'MAV' is a Table 2 name: pass"),
         ({"emg_features": ("MAV", "IEMG")}, r"unknown feature name\(s\) 'IEMG'"),
         ({"kinect_params": "default"}, "kinect_params must be a KinectFeatureParams or None, got str"),
     ],

@@ -12,6 +12,7 @@ from recognition_fixtures import make_recording
 from him.data import manifest_entry, recording_filename, write_manifest, write_recording
 from him.errors import InvalidInputError
 from him.evaluation.experiment import ExperimentConfig, run_experiment
+from him.evaluation.intervals import wilson_interval
 from him.evaluation.report import PAPER_ACCURACY, render_markdown, write_report
 from him.evaluation.results import ExperimentResult, FoldRecord, Timing, TrialTable
 
@@ -40,7 +41,7 @@ def result(dataset: Path) -> ExperimentResult:
 def test_every_trial_is_predicted_once_per_protocol(result: ExperimentResult) -> None:
     n = result.trials.motion.size
     assert n == 3 * 4 * 5
-    assert len(result.records) == (3 * 5 + 3) * 3 * 6  # (within folds + loso folds) × modalities × methods
+    assert len(result.records) == (3 * 5 + 3) * 3 * 8  # (within folds + loso folds) × modalities × methods
     for p, m, k in result.keys():
         idx = np.concatenate([r.test_index for r in result._select(p, m, k)])
         assert np.array_equal(np.sort(idx), np.arange(n))
@@ -127,9 +128,9 @@ def test_config_names_are_checked() -> None:
     with pytest.raises(InvalidInputError, match=r"unknown modality\(ies\) 'eeg'; expected some of: hybrid"):
         ExperimentConfig(modalities=("semg", "eeg"))
     with pytest.raises(
-        InvalidInputError, match=r"unknown classifier\(s\) 'lda'; expected some of: adag, dag"
+        InvalidInputError, match=r"unknown classifier\(s\) 'svm'; expected some of: adag, dag"
     ):
-        ExperimentConfig(classifiers=("lda",))
+        ExperimentConfig(classifiers=("svm",))
     with pytest.raises(InvalidInputError, match="unknown source 'x'; expected one of: trials, segmentation"):
         ExperimentConfig(source="x")
 
@@ -183,7 +184,9 @@ def test_markdown_sets_paper_beside_ours() -> None:
     np.testing.assert_allclose(r.per_subject("loso", "hybrid", "adag"), [1.0, 0.5])
     assert r.processing_s("loso", "hybrid", "adag") == pytest.approx(1.0 + 2.5 + 0.02)
     text = render_markdown(r)
-    assert f"| hybrid | adag | {100 * PAPER_ACCURACY[('hybrid', 'adag')]:.2f} % | 75.00 % |" in text
+    lo, hi, _ = wilson_interval(3, 4)
+    cell = f"75.00 % [{100 * lo:.2f}–{100 * hi:.2f}] (n = 4)"
+    assert f"| hybrid | adag | {100 * PAPER_ACCURACY[('hybrid', 'adag')]:.2f} % | {cell} |" in text
 
 
 def _cli(argv: list[str]) -> int:

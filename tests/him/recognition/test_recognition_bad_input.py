@@ -202,7 +202,7 @@ def test_training_trials_mixing_colour_and_depth_alone_are_refused(session) -> N
         ({"step_s": float("inf")}, "step_s must be finite and > 0, got inf"),
         ({"zc_eps_uV": -1.0}, "zc_eps_uV must be finite and >= 0, got -1.0"),
         ({"ssc_eps_uV": "x"}, "ssc_eps_uV must be a number >= 0, got 'x'"),
-        ({"emg_features": "MAV"}, "emg_features must be a sequence of names, got 'MAV'"),
+        ({"emg_features": "MAV"}, "'MAV' is a Table 2 name: pass"),
         (
             {"kinect_params": {"n_sectors": 12}},
             "kinect_params must be a KinectFeatureParams or None, got dict",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import threadpoolctl
 
 from him import InvalidInputError
 from him.data import is_dataset, open_dataset, read_recording
@@ -148,7 +149,10 @@ def test_generate_on_a_local_dask_cluster(tmp_path):
     ) as cluster:
         res = generate_dataset(small, tmp_path / "ds", scheduler=cluster.scheduler_address, progress=False)
     assert [e.subject_id for e in res.files] == [0, 1]
-    local = generate_dataset(small, tmp_path / "local", n_jobs=1, progress=False)
+    # Dask's workers run BLAS on one thread (threads_per_worker=1); a multi-threaded BLAS sums in another
+    # order, which moves a few samples across a rounding boundary. Same arithmetic, same data:
+    with threadpoolctl.threadpool_limits(1):
+        local = generate_dataset(small, tmp_path / "local", n_jobs=1, progress=False)
     a = read_recording(tmp_path / "ds" / res.files[0].file)
     b = read_recording(tmp_path / "local" / local.files[0].file)
     np.testing.assert_array_equal(a.emg, b.emg)

@@ -81,26 +81,36 @@ def import_imageio_ffmpeg() -> ModuleType:
 
 @contextlib.contextmanager
 def _sigint_held() -> Iterator[None]:
-    """Hold back SIGINT in the main thread for the duration; deliver it (as the old handler would) after.
+    """Hold back SIGINT and SIGTERM in the main thread for the duration; deliver the first one received (as
+    its old handler would) after.
 
-    Elsewhere than in the main thread no handler can be installed (nor is SIGINT delivered there), and
+    Both are held: a verb turns SIGTERM into an interrupt too (:mod:`teleop.cli_signals`), and an
+    interrupt raised inside imageio-ffmpeg's frame writer kills ffmpeg before it writes the MP4 index.
+    Elsewhere than in the main thread no handler can be installed (nor are signals delivered there), and
     the block runs unchanged.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     received: list[tuple[int, Any]] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: received.append((signum, frame)))
+    held = (signal.SIGINT, signal.SIGTERM)
+    previous = {s: signal.signal(s, lambda signum, frame: received.append((signum, frame))) for s in held}
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s in held:
+            signal.signal(s, previous[s])
         if received:
             signum, frame = received[0]
-            if callable(previous):
-                previous(signum, frame)
-            elif previous != signal.SIG_IGN:  # SIG_DFL, or a handler installed outside Python
+            handler = previous[signum]
+            if callable(handler):
+                handler(signum, frame)
+            elif (
+                signum == signal.SIGINT and handler != signal.SIG_IGN
+            ):  # SIG_DFL, or installed outside Python
                 raise KeyboardInterrupt
+            elif signum == signal.SIGTERM and handler == signal.SIG_DFL:
+                signal.raise_signal(signal.SIGTERM)  # the default action: terminate
 
 
 def _has_index(path: Path) -> bool:

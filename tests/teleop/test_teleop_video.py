@@ -341,3 +341,28 @@ def test_a_missing_ffmpeg_binary_is_reported(tmp_path, monkeypatch):
     with pytest.raises(DependencyNotInstalledError, match=r"no ffmpeg executable.*IMAGEIO_FFMPEG_EXE"):
         VideoWriter(tmp_path / "v.mp4")
     assert listing(tmp_path) == []
+
+
+def test_sigterm_is_held_while_a_frame_is_written_and_delivered_after():
+    # A verb raises SIGTERM as an interrupt; raised inside ffmpeg's frame writer it would kill ffmpeg
+    # before the MP4 index is written, so the writer holds it like Ctrl-C.
+    import os
+    import signal
+
+    from teleop.video import _sigint_held
+
+    events = []
+
+    def handler(signum, frame):
+        events.append("handled")
+        raise RuntimeError("terminated")
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        with pytest.raises(RuntimeError, match="terminated"):
+            with _sigint_held():
+                os.kill(os.getpid(), signal.SIGTERM)
+                events.append("block finished")
+        assert events == ["block finished", "handled"]
+    finally:
+        signal.signal(signal.SIGTERM, previous)

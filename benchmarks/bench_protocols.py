@@ -1,6 +1,6 @@
 """Protocols benchmark: real Myo recordings across sessions, window mode, default against tuned (C, γ).
 
-    python benchmarks/bench_protocols.py [--quick] [--n-jobs N] [--fcm-dataset DIR]
+    python benchmarks/bench_protocols.py [--quick] [--full-search] [--n-jobs N] [--fcm-dataset DIR]
 
 Data: the Myo armband recordings of ``shared/data/real/myo_readings_wrist`` (8 channels, 200 Hz,
 seven gestures, six 5 s blocks of each per session), the five participants recorded in three sessions
@@ -11,7 +11,10 @@ channel; ADAG, OvO, LDA and KNN.
 
 Side by side, on the same folds: (C, γ) = (1, 1/n_features) against the grid search of
 :func:`him.classify.grid_search` inside each training session, its inner folds grouped by gesture block
-(the windows of one block never on both sides of an inner split); and the causal vote over 5 windows.
+(the windows of one block never on both sides of an inner split), which sees every 4th window of each
+block (non-overlapping windows, the default ``search_stride``); and the causal vote over 5 windows.
+``--full-search`` adds the search on every window (``search_stride=1``, about 14 min per participant)
+beside it: run times and chosen (C, γ) side by side.
 Each accuracy has its 95 % interval, the bootstrap over gesture blocks (the windows of a block are
 correlated), and its decisions (windows / blocks). ``--quick``: one participant, windows every 0.2 s
 (no overlap), for CI-sized runs.
@@ -64,6 +67,8 @@ def _myo(args: argparse.Namespace) -> None:
         "default, vote 5": dataclasses.replace(base, vote=5),
         "grid search": dataclasses.replace(base, grid_search=True),
     }
+    if args.full_search:
+        runs["search, all windows"] = dataclasses.replace(base, grid_search=True, search_stride=1)
     print(
         f"Myo cross-session (session 1 -> 2, 3), {len(chosen)} participant(s), {len(recordings)} recordings; "
         f"window mode {base.window_s:g} s every {base.step_s:g} s; semg, the paper's six features"
@@ -84,9 +89,12 @@ def _myo(args: argparse.Namespace) -> None:
             pairs = r.by_session_pair("cross-session", "semg", k)
             cells = ", ".join(f"{a}->{b} {100 * acc:.1f} %" for a, b, acc, _ in pairs)
             print(f"    {name:16s} per session: {cells}")
-    tuned = results["grid search"]
-    cg = sorted({(round(rec.C, 3), round(rec.gamma, 5)) for rec in tuned.records if rec.classifier == "adag"})
-    print(f"grid-search (C, γ) per participant: {cg}; default γ = 1/{r0.records[0].gamma ** -1:.0f}")
+    print(f"default γ = 1/{r0.records[0].gamma ** -1:.0f}; (C, γ) chosen per participant:")
+    for name in (n for n in results if n.startswith(("grid", "search"))):
+        adag = (rec for rec in results[name].records if rec.classifier == "adag")
+        chosen = {rec.test_subject: (rec.C, rec.gamma) for rec in adag}
+        cells = ", ".join(f"{s}: ({c:.3g}, {g:.3g})" for s, (c, g) in sorted(chosen.items()))
+        print(f"  {name:20s} {cells}")
 
 
 def _fcm(args: argparse.Namespace) -> None:
@@ -110,6 +118,9 @@ def _fcm(args: argparse.Namespace) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="one participant, non-overlapping windows")
+    parser.add_argument(
+        "--full-search", action="store_true", help="also the search on every window (search_stride=1; slow)"
+    )
     parser.add_argument("--n-jobs", type=int, default=None, help="joblib workers over folds")
     parser.add_argument("--fcm-dataset", default=None, help="a 'him generate --preset paper' data set")
     args = parser.parse_args()

@@ -121,6 +121,15 @@ def _vote(text: str) -> int:
     return v
 
 
+def _stride(text: str) -> int:
+    v = _integer(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(
+            f"expected an integer >= 1 (every K-th window of a trial; 1: every window), got {text!r}"
+        )
+    return v
+
+
 def _folds(text: str) -> int:
     lo, hi = FOLDS_RANGE
     v = _integer(text)
@@ -266,6 +275,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         vote=args.vote,
         emg_features=args.features,
         grid_search=args.grid_search,
+        search_stride=args.search_stride,
         n_orders=args.n_orders,
         n_jobs=args.n_jobs,
         source=args.source,
@@ -477,6 +487,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"comma list of: {', '.join(CLASSIFIER_NAMES)} (default all)",
     )
     p.add_argument("--grid-search", action="store_true", help="tune (C, gamma) on each training fold (slow)")
+    p.add_argument(
+        "--search-stride",
+        type=_stride,
+        default=None,
+        metavar="K",
+        help="window mode: the grid search sees every K-th window of each training trial (1: every "
+        "window; default: non-overlapping windows, round(window-s / step-s)); the final fit uses all",
+    )
     p.add_argument(
         "--n-jobs",
         type=_n_jobs,

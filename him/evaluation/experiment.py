@@ -24,8 +24,10 @@ Hyper-parameters: ``C = 1`` and ``gamma = "scale"`` (1 / n_features on standardi
 refinement, five-fold CV, fewer folds when a motion has fewer training trials) on each training fold of
 the SVM methods — inside the fold, so the test trials never influence (C, γ). In window mode the inner
 folds are grouped by trial (the trial of each window is its group): overlapping windows of one trial on
-both sides of an inner split would reward the kernel that memorises trials. The search is off by
-default because it multiplies the run time by about a hundred.
+both sides of an inner split would reward the kernel that memorises trials; and the search sees only
+every ``search_stride``-th window of each training trial (default: non-overlapping windows,
+``round(window_s / step_s)``; :mod:`him.evaluation.windows`), the final fit every window. The search is
+off by default because it multiplies the run time by about a hundred.
 
 Features do not depend on the training data (only the scaler does), so every trial's (window's) sEMG
 and Kinect features are computed once, timed, and sliced per fold. Node-order sensitivity (DAG vs ADAG
@@ -69,7 +71,7 @@ from him.evaluation.results import (
     Timing,
     TrialTable,
 )
-from him.evaluation.windows import causal_vote, check_windows_fit
+from him.evaluation.windows import causal_vote, check_windows_fit, search_stride, search_windows
 from him.recognition.features import (
     TrialData,
     emg_trial_features,
@@ -215,6 +217,7 @@ def _run_fold(
     y = motion if owner is None else motion[owner]
     groups = None if owner is None else owner[tr]
     tests = [_rows(owner, f.test) for f in folds]
+    stride = search_stride(cfg.window_s, cfg.step_s, cfg.search_stride)
     records: list[FoldRecord] = []
     orders = []
     order_modality = "hybrid" if "hybrid" in cfg.modalities else cfg.modalities[0]
@@ -225,7 +228,9 @@ def _run_fold(
         C, gamma = cfg.C, cfg.gamma
         if cfg.grid_search and any(c in _SVM for c in cfg.classifiers):
             k = int(np.unique(motion[folds[0].train], return_counts=True)[1].min())  # training trials
-            res = grid_search(Xtr, y[tr], groups=groups, n_splits=min(5, k), random_state=cfg.random_state)
+            sub = slice(None) if owner is None else search_windows(groups, stride)
+            ys, gs = y[tr][sub], None if groups is None else groups[sub]
+            res = grid_search(Xtr[sub], ys, groups=gs, n_splits=min(5, k), random_state=cfg.random_state)
             C, gamma = res.best_C, res.best_gamma
         g = float(gamma) if not isinstance(gamma, str) else 1.0 / Xtr.shape[1]
 

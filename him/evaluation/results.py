@@ -42,6 +42,7 @@ from him.evaluation.records import (
     Timing,
     TrialTable,
 )
+from him.evaluation.windows import check_search_stride
 from him.recognition.checks import check_number
 from him.recognition.emg_columns import check_emg_features
 from him.recognition.features import MODALITIES, TRIAL_SOURCES
@@ -117,6 +118,9 @@ class ExperimentConfig:
             mode.
         grid_search: tune (C, γ) per training fold (see :mod:`him.evaluation.experiment`); else ``C``,
             ``gamma``.
+        search_stride: window mode, the search sees every k-th window of each training trial: None
+            (default) for non-overlapping windows, ``round(window_s / step_s)``, or an integer >= 1
+            (1: every window); the final fit uses every window (:mod:`him.evaluation.windows`).
         n_orders: random node orders of the order-sensitivity analysis (0: skip it).
         source: trial boundaries, ``"trials"`` (ground truth) or ``"segmentation"`` (Eq. 12–15).
         random_state: seed of the fold shuffles, the orders and FCM: an integer in [0, 2**32 − 1]
@@ -138,6 +142,7 @@ class ExperimentConfig:
     step_s: float = 0.05
     vote: int = 1
     grid_search: bool = False
+    search_stride: int | None = None
     C: float = 1.0
     gamma: float | str = "scale"
     n_orders: int = 200
@@ -171,6 +176,8 @@ class ExperimentConfig:
                 f"vote={self.vote} votes over windows; it needs mode='window' (--mode window), "
                 f"got mode={self.mode!r}"
             )
+        if self.search_stride is not None:
+            check_search_stride(self.search_stride, self.mode)
         if self.n_splits is not None and (not _is_int(self.n_splits) or self.n_splits < 2):
             raise InvalidInputError(f"n_splits must be None or an integer >= 2, got {self.n_splits!r}")
         if not _is_int(self.n_orders) or self.n_orders < 0:

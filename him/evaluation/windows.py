@@ -7,6 +7,14 @@ folds of *trials*: all windows of a trial are on the same side, so no test windo
 window, and the grid search inside a training fold takes the trial of each window as its group
 (:func:`him.classify.search_folds`).
 
+Search subsample. The windows of a trial overlap, so every window is nearly a copy of its neighbours;
+cross-validating the (C, γ) search on all of them costs many times more than on distinct windows and
+adds little information. The search (only the search; the final fit uses every window) therefore sees
+every ``stride``-th window of each trial, from its first (:func:`search_windows`); by default
+``stride = max(1, round(window_s / step_s))`` (:func:`search_stride`), the windows the search uses then
+do not overlap (0.2 s windows every 0.05 s: every 4th window). ``stride = 1`` keeps every window. The
+subsample is taken per trial, so a trial's kept windows stay one group of the grouped folds.
+
 Vote. With ``vote = n`` the decision at window ``i`` is the majority of the classifier's outputs for
 windows ``i − n + 1 … i`` of the same trial — fewer at the trial's start: the vote is causal (it never
 looks at a later window, as an online recogniser could not) and never crosses a trial boundary (a trial
@@ -25,12 +33,89 @@ import numpy.typing as npt
 from him.errors import InvalidInputError
 from him.recognition.features import TrialData
 
-__all__ = ["causal_vote", "check_windows_fit", "window_size"]
+__all__ = [
+    "causal_vote",
+    "check_search_stride",
+    "check_windows_fit",
+    "search_stride",
+    "search_windows",
+    "window_size",
+]
 
 
 def window_size(fs: float, window_s: float) -> int:
     """Samples in one window, ``round(window_s · fs)`` (as :func:`him.recognition.features.window_matrix`)."""
     return int(window_s * fs + 0.5)
+
+
+def search_stride(window_s: float, step_s: float, stride: int | None = None) -> int:
+    """The stride of the search subsample (module docstring, "Search subsample").
+
+    Args:
+        window_s, step_s: window length and hop, s (> 0).
+        stride: an integer >= 1, or None for ``max(1, round(window_s / step_s))`` (non-overlapping).
+
+    Returns:
+        The stride, >= 1.
+
+    Raises:
+        InvalidInputError: ``stride`` neither None nor an integer >= 1.
+    """
+    if stride is None:
+        return max(1, round(window_s / step_s))
+    return _check_stride(stride)
+
+
+def _check_stride(stride: object) -> int:
+    if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
+        raise InvalidInputError(
+            f"search_stride must be None (non-overlapping windows) or an integer >= 1 "
+            f"(every k-th window of a trial; 1: every window), got {stride!r}"
+        )
+    return int(stride)
+
+
+def check_search_stride(stride: object, mode: str) -> int:
+    """Check an explicit ``search_stride`` of :class:`~him.evaluation.ExperimentConfig`.
+
+    Returns:
+        ``stride`` as an int.
+
+    Raises:
+        InvalidInputError: ``stride`` not an integer >= 1, or ``mode`` not ``"window"`` (the stride
+            subsamples windows).
+    """
+    k = _check_stride(stride)
+    if mode != "window":
+        raise InvalidInputError(
+            f"search_stride={stride!r} subsamples the windows of the search; it needs mode='window' "
+            f"(--mode window), got mode={mode!r}"
+        )
+    return k
+
+
+def search_windows(stream: npt.ArrayLike, stride: int) -> np.ndarray:
+    """Every ``stride``-th window of each stream (trial), from its first.
+
+    Args:
+        stream: (N,) trial of each window; the windows of one trial are contiguous.
+        stride: an integer >= 1.
+
+    Returns:
+        (M,) increasing int indices into ``stream``; every trial keeps ``ceil(n_windows / stride)``
+        windows (at least one).
+
+    Raises:
+        InvalidInputError: ``stream`` not 1-D, or ``stride`` not an integer >= 1.
+    """
+    k = _check_stride(stride)
+    s = np.asarray(stream)
+    if s.ndim != 1:
+        raise InvalidInputError(f"stream must be an (N,) array, got shape {s.shape}")
+    rows = np.arange(s.size)
+    first = np.flatnonzero(np.r_[True, s[1:] != s[:-1]]) if s.size else rows
+    start = first[np.searchsorted(first, rows, side="right") - 1]
+    return np.flatnonzero((rows - start) % k == 0)
 
 
 def check_windows_fit(

@@ -45,12 +45,13 @@ from types import MappingProxyType
 import numpy as np
 import numpy.typing as npt
 
-from him._validation import check_emg, check_positive, check_real, check_sampling_rate, format_choices
+from him._validation import check_emg, check_positive, check_sampling_rate, format_choices
 from him.emg.autoregressive import AR_ORDER, ar_coefficients
 from him.emg.features import (
     DEFAULT_FEATURES,
     SSC_EPS_UV,
     ZC_EPS_UV,
+    check_feature_eps,
     segment_features,
     window_features,
     window_starts,
@@ -151,22 +152,6 @@ def feature_set_names(feature_set: str, n_channels: int) -> list[str]:
     return [f"{f}_ch{j}" for part in parts for f in FEATURE_SET_COLUMNS[part] for j in range(int(n_channels))]
 
 
-def _check_eps(value: object, name: str) -> Eps:
-    """A threshold: a real number ≥ 0 µV, or a 1-D array of them (one per channel)."""
-    if np.ndim(value) == 0:
-        return check_real(value, name, low=0.0, unit="µV")
-    a = np.asarray(value)
-    if a.ndim != 1 or a.dtype.kind not in "iuf":
-        raise InvalidInputError(
-            f"{name} must be a number ≥ 0 µV or a (n_channels,) array of them, got an array of shape "
-            f"{a.shape} and dtype {a.dtype}"
-        )
-    if not np.isfinite(a).all() or (a < 0).any():
-        bad = int(np.flatnonzero(~np.isfinite(a) | (a < 0))[0])
-        raise InvalidInputError(f"{name}[{bad}] = {a[bad]}; every threshold must be finite and ≥ 0 µV")
-    return a.astype(np.float64)
-
-
 def _match_channels(eps: Eps, name: str, n_channels: int) -> None:
     if isinstance(eps, np.ndarray) and eps.size != n_channels:
         raise InvalidInputError(
@@ -261,7 +246,7 @@ def segment_feature_set(
             wrong shape or dtype, channels-first array). The arguments are checked before the samples.
     """
     parts = parse_feature_set(feature_set)
-    zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
+    zc_eps, ssc_eps = check_feature_eps(zc_eps_uV, "zc_eps_uV"), check_feature_eps(ssc_eps_uV, "ssc_eps_uV")
     if fs is not None:
         check_sampling_rate(fs)
     need, part = _needed(parts)
@@ -303,7 +288,7 @@ def window_feature_set(
             ``step_s`` and a signal shorter than one window.
     """
     parts = parse_feature_set(feature_set)
-    zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
+    zc_eps, ssc_eps = check_feature_eps(zc_eps_uV, "zc_eps_uV"), check_feature_eps(ssc_eps_uV, "ssc_eps_uV")
     rate = check_sampling_rate(fs)
     size = int(min(check_positive(window_s, "window_s") * rate, 2.0**62) + 0.5)  # as window_starts
     need, part = _needed(parts)

@@ -83,6 +83,7 @@ __all__ = [
     "SSC_EPS_UV",
     "ZC_EPS_UV",
     "Feature",
+    "check_feature_eps",
     "eps_from_rest",
     "feature_names",
     "segment_features",
@@ -145,7 +146,10 @@ class Feature:
         self, emg_uV: npt.ArrayLike, *, zc_eps_uV: Eps = ZC_EPS_UV, ssc_eps_uV: Eps = SSC_EPS_UV
     ) -> np.ndarray:
         """Feature per channel of a segment ``emg_uV`` (n, C) µV → (C,) float64."""
-        zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
+        zc_eps, ssc_eps = (
+            check_feature_eps(zc_eps_uV, "zc_eps_uV"),
+            check_feature_eps(ssc_eps_uV, "ssc_eps_uV"),
+        )
         totals, n = _totals(emg_uV, {self.term}, zc_eps, ssc_eps, MAX_EMG_ABS)
         return self.finish(totals[self.term], n)
 
@@ -192,7 +196,7 @@ def _resolve(names: str | Iterable[str]) -> tuple[Feature, ...]:
     return tuple(FEATURES[str(n)] for n in listed)
 
 
-def _check_eps(value: object, name: str) -> Eps:
+def check_feature_eps(value: object, name: str) -> Eps:
     """A ZC or SSC threshold: a finite real number ≥ 0 µV, or a (C,) array of them."""
     if type(value) is float and 0.0 <= value < np.inf:
         return value  # the common case, without the general checks
@@ -297,7 +301,7 @@ def segment_features(
             ≥ 0. The arguments are checked before the samples.
     """
     feats = _resolve(names)
-    zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
+    zc_eps, ssc_eps = check_feature_eps(zc_eps_uV, "zc_eps_uV"), check_feature_eps(ssc_eps_uV, "ssc_eps_uV")
     if not (type(max_abs) is float and 0.0 < max_abs <= MAX_EMG_ABS):
         max_abs = check_real(max_abs, "max_abs", low=0.0, low_open=True, high=MAX_EMG_ABS)
     totals, n = _totals(emg_uV, {f.term for f in feats}, zc_eps, ssc_eps, max_abs)
@@ -361,7 +365,7 @@ def window_features(
             or the window is shorter than 2 samples.
     """
     feats = _resolve(names)
-    zc_eps, ssc_eps = _check_eps(zc_eps_uV, "zc_eps_uV"), _check_eps(ssc_eps_uV, "ssc_eps_uV")
+    zc_eps, ssc_eps = check_feature_eps(zc_eps_uV, "zc_eps_uV"), check_feature_eps(ssc_eps_uV, "ssc_eps_uV")
     size, _ = _window_samples(fs, window_s, step_s)
     x = _as_emg(emg_uV, min_samples=1, samples_per_window=size)
     _match_channels(x, (zc_eps, "zc_eps_uV"), (ssc_eps, "ssc_eps_uV"))

@@ -22,188 +22,45 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import math
 import os
-import signal
 import tempfile
-import threading
 import weakref
-from collections.abc import Generator, Iterator
+from collections.abc import Generator
 from pathlib import Path
-from types import ModuleType, TracebackType
+from types import TracebackType
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from him._validation import format_choices
 from him.errors import DataFormatError, InvalidInputError
-from him.stream import DependencyNotInstalledError
+from teleop.video_support import (
+    CRF_RANGE,
+    FPS_RANGE,
+    PRESETS,
+    VIDEO_EXTRA_HINT,
+    check_options,
+    check_target,
+    frame_error,
+    has_index,
+    import_imageio_ffmpeg,
+    is_int,
+    release,
+    remove_quietly,
+    sigint_held,
+)
 
-__all__ = ["VIDEO_EXTRA_HINT", "VideoWriter", "import_imageio_ffmpeg", "read_video_frames"]
+__all__ = [
+    "CRF_RANGE",
+    "FPS_RANGE",
+    "PRESETS",
+    "VIDEO_EXTRA_HINT",
+    "VideoWriter",
+    "import_imageio_ffmpeg",
+    "read_video_frames",
+]
 
 logger = logging.getLogger(__name__)
-
-FPS_RANGE = (1.0, 240.0)
-"""Accepted frame rates, frames per second (inclusive)."""
-CRF_RANGE = (0, 51)
-"""libx264's constant-rate-factor scale: 0 is lossless, 23 its default, 51 the worst."""
-PRESETS = tuple("ultrafast superfast veryfast faster fast medium slow slower veryslow".split())
-"""libx264 speed presets, fastest first (a faster preset gives a larger file at the same quality)."""
-
-
-VIDEO_EXTRA_HINT = 'pip install "imageio-ffmpeg>=0.5.1"'
-"""How to install what video writing needs (a dependency of him-skill-transfer, so normally present)."""
-
-
-def import_imageio_ffmpeg() -> ModuleType:
-    """Import :mod:`imageio_ffmpeg` and check that it finds an ffmpeg binary.
-
-    Raises:
-        DependencyNotInstalledError: imageio-ffmpeg is missing, or it finds no ffmpeg executable.
-    """
-    try:
-        import imageio_ffmpeg
-    except ImportError as exc:
-        raise DependencyNotInstalledError(
-            f"writing videos needs imageio-ffmpeg, which is not installed ({exc}); "
-            f"install it with: {VIDEO_EXTRA_HINT}"
-        ) from exc
-    try:
-        imageio_ffmpeg.get_ffmpeg_exe()
-    except RuntimeError as exc:  # no binary in the wheel for this platform, none on PATH
-        raise DependencyNotInstalledError(
-            f"imageio-ffmpeg found no ffmpeg executable ({exc}); reinstall it with {VIDEO_EXTRA_HINT}, "
-            "or point IMAGEIO_FFMPEG_EXE at an ffmpeg with libx264"
-        ) from exc
-    return imageio_ffmpeg
-
-
-@contextlib.contextmanager
-def _sigint_held() -> Iterator[None]:
-    """Hold back SIGINT and SIGTERM in the main thread for the duration; deliver the first one received (as
-    its old handler would) after.
-
-    Both are held: a verb turns SIGTERM into an interrupt too (:mod:`teleop.cli_signals`), and an
-    interrupt raised inside imageio-ffmpeg's frame writer kills ffmpeg before it writes the MP4 index.
-    Elsewhere than in the main thread no handler can be installed (nor are signals delivered there), and
-    the block runs unchanged.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    received: list[tuple[int, Any]] = []
-    held = (signal.SIGINT, signal.SIGTERM)
-    previous = {s: signal.signal(s, lambda signum, frame: received.append((signum, frame))) for s in held}
-    try:
-        yield
-    finally:
-        for s in held:
-            signal.signal(s, previous[s])
-        if received:
-            signum, frame = received[0]
-            handler = previous[signum]
-            if callable(handler):
-                handler(signum, frame)
-            elif (
-                signum == signal.SIGINT and handler != signal.SIG_IGN
-            ):  # SIG_DFL, or installed outside Python
-                raise KeyboardInterrupt
-            elif signum == signal.SIGTERM and handler == signal.SIG_DFL:
-                signal.raise_signal(signal.SIGTERM)  # the default action: terminate
-
-
-def _has_index(path: Path) -> bool:
-    """Whether ``path`` is an ISO-BMFF (MP4) file whose top level holds an ``ftyp`` and a ``moov`` box."""
-    seen: set[bytes] = set()
-    try:
-        size_total = path.stat().st_size
-        with path.open("rb") as f:
-            pos = 0
-            while pos + 8 <= size_total:
-                f.seek(pos)
-                header = f.read(8)
-                size, kind = int.from_bytes(header[:4], "big"), header[4:8]
-                if size == 1:  # 64-bit size follows the type
-                    size = int.from_bytes(f.read(8), "big")
-                elif size == 0:  # the box runs to the end of the file
-                    size = size_total - pos
-                if size < 8:
-                    return False
-                seen.add(kind)
-                pos += size
-    except OSError:
-        return False
-    return b"ftyp" in seen and b"moov" in seen
-
-
-def _remove_quietly(path: Path) -> None:
-    with contextlib.suppress(OSError):
-        path.unlink()
-
-
-def _release(encoder: list[Generator[None, Any, None]], tmp: Path) -> None:
-    """Stop ffmpeg, then remove its file: in that order, or ffmpeg's last write would bring it back."""
-    while encoder:
-        with contextlib.suppress(Exception):
-            encoder.pop().close()
-    _remove_quietly(tmp)
-
-
-def _check_target(path: object, overwrite: bool) -> Path:
-    """The target as a :class:`Path`, checked for everything that can be known before writing."""
-    if not isinstance(path, str | os.PathLike):
-        raise InvalidInputError(f"video path must be a str or os.PathLike, got {type(path).__name__}")
-    target = Path(os.fsdecode(path)).expanduser()
-    where = f"video output path '{target}'"
-    if target.is_dir():
-        raise InvalidInputError(f"{where} is a directory; give a file name ending in .mp4")
-    if target.suffix.lower() != ".mp4":
-        raise InvalidInputError(
-            f"{where} has suffix '{target.suffix}'; expected '.mp4' (H.264 in an MP4 container)"
-        )
-    folder = target.parent
-    if not folder.exists():
-        # Below a file, nothing exists either: name the file rather than a missing folder.
-        blocker = next((p for p in folder.parents if p.exists()), None)
-        if blocker is not None and not blocker.is_dir():
-            raise InvalidInputError(f"{where} cannot be written: '{blocker}' is a file, not a folder")
-        raise InvalidInputError(
-            f"{where} cannot be written: folder '{folder}' does not exist; create it first"
-        )
-    if not folder.is_dir():
-        raise InvalidInputError(f"{where} cannot be written: '{folder}' is a file, not a folder")
-    if target.exists() and not overwrite:
-        raise InvalidInputError(f"{where} exists; pass overwrite=True to replace it")
-    return target
-
-
-def _is_int(x: object) -> bool:
-    return isinstance(x, int | np.integer) and not isinstance(x, bool)
-
-
-def _check_options(fps: object, crf: object, preset: object, size: object) -> tuple[int, int] | None:
-    """Check the encoder options; return ``size`` as a tuple of ints."""
-    lo, hi = FPS_RANGE
-    if isinstance(fps, bool) or not isinstance(fps, int | float | np.integer | np.floating):
-        raise InvalidInputError(f"fps must be a number in [{lo:g}, {hi:g}], got {fps!r}")
-    if not (math.isfinite(fps) and lo <= fps <= hi):
-        raise InvalidInputError(f"fps must be in [{lo:g}, {hi:g}] frames per second, got {fps!r}")
-    if not _is_int(crf) or not CRF_RANGE[0] <= crf <= CRF_RANGE[1]:  # type: ignore[operator]
-        raise InvalidInputError(f"crf must be an integer in [{CRF_RANGE[0]}, {CRF_RANGE[1]}], got {crf!r}")
-    if preset not in PRESETS:
-        raise InvalidInputError(f"unknown preset {preset!r}; expected one of: {format_choices(PRESETS)}")
-    if size is None:
-        return None
-    if not (isinstance(size, tuple | list) and len(size) == 2 and all(_is_int(v) and v > 0 for v in size)):
-        raise InvalidInputError(f"size must be (width, height) in pixels, two integers > 0, got {size!r}")
-    return int(size[0]), int(size[1])
-
-
-def _frame_error(index: int, frame: np.ndarray, expected: str) -> InvalidInputError:
-    return InvalidInputError(
-        f"video frame {index} has shape {frame.shape} and dtype {frame.dtype}; expected {expected}"
-    )
 
 
 class VideoWriter:
@@ -248,8 +105,8 @@ class VideoWriter:
         preset: str = "medium",
         overwrite: bool = False,
     ) -> None:
-        size = _check_options(fps, crf, preset, size)
-        target = _check_target(path, overwrite)
+        size = check_options(fps, crf, preset, size)
+        target = check_target(path, overwrite)
         self._iio = import_imageio_ffmpeg()
         try:
             fd, tmp_name = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=".part.mp4", dir=target.parent)
@@ -271,7 +128,7 @@ class VideoWriter:
         self._encoder: list[Generator[None, Any, None]] = []  # ffmpeg's writer, once started
         self._closed = False
         # A writer dropped without close() or abort() takes its temporary file with it.
-        self._cleanup = weakref.finalize(self, _release, self._encoder, self._tmp)
+        self._cleanup = weakref.finalize(self, release, self._encoder, self._tmp)
 
     @property
     def _gen(self) -> Generator[None, Any, None] | None:
@@ -356,21 +213,21 @@ class VideoWriter:
             expected += " (the size given)" if self._size_given else " like the first frame"
         if arr.dtype != np.uint8:
             hint = "; scale to 0-255 and convert with .astype(np.uint8)" if arr.dtype.kind == "f" else ""
-            raise _frame_error(self._frames, arr, expected + hint)
+            raise frame_error(self._frames, arr, expected + hint)
         if arr.ndim != 3 or arr.shape[2] != 3 or arr.shape[0] == 0 or arr.shape[1] == 0:
-            raise _frame_error(self._frames, arr, expected)
+            raise frame_error(self._frames, arr, expected)
         height, width = arr.shape[:2]
         if self._size is not None and (width, height) != self._size:
-            raise _frame_error(self._frames, arr, expected)
+            raise frame_error(self._frames, arr, expected)
         if height % 2 or width % 2:
             arr = np.pad(arr, ((0, height % 2), (0, width % 2), (0, 0)), mode="edge")
         data = np.ascontiguousarray(arr)
         if self._gen is None:
             self._size = (width, height)
-            with _sigint_held():
+            with sigint_held():
                 self._start(width, height)
         try:
-            with _sigint_held():
+            with sigint_held():
                 self._gen.send(data)  # type: ignore[union-attr]
                 self._frames += 1  # counted before a held-back Ctrl-C is delivered
         except OSError as err:
@@ -393,7 +250,7 @@ class VideoWriter:
         if self._closed:
             return
         self._closed = True
-        with _sigint_held():  # a Ctrl-C now is delivered once the file is in place
+        with sigint_held():  # a Ctrl-C now is delivered once the file is in place
             self._finalise()
 
     def _finalise(self) -> None:
@@ -409,7 +266,7 @@ class VideoWriter:
             logger.warning("no frame was written; no video created at '%s'", self._path)
             self._discard()
             return
-        if not _has_index(self._tmp):
+        if not has_index(self._tmp):
             self._discard()
             raise OSError(f"ffmpeg did not finalise '{self._path}' (no MP4 index); nothing was written")
         if not self._overwrite and self._path.exists():
@@ -438,7 +295,7 @@ class VideoWriter:
         self._discard()
 
     def _discard(self) -> None:
-        _remove_quietly(self._tmp)
+        remove_quietly(self._tmp)
         self._cleanup.detach()
 
     # -- context manager -----------------------------------------------------------------------------
@@ -474,7 +331,7 @@ def read_video_frames(path: str | os.PathLike[str], n: int | None = None) -> np.
         InvalidInputError: ``n`` is negative or not an integer.
         DataFormatError: the file is missing or not a readable video.
     """
-    if n is not None and (not _is_int(n) or n < 0):
+    if n is not None and (not is_int(n) or n < 0):
         raise InvalidInputError(f"n must be an integer ≥ 0 or None, got {n!r}")
     source = Path(os.fsdecode(path))
     if not source.is_file():

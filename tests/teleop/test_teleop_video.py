@@ -349,7 +349,7 @@ def test_sigterm_is_held_while_a_frame_is_written_and_delivered_after():
     import os
     import signal
 
-    from teleop.video import _sigint_held
+    from teleop.video_support import sigint_held as _sigint_held
 
     events = []
 

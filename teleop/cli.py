@@ -8,36 +8,25 @@ import math
 import sys
 from pathlib import Path
 
+from him.cli.argtypes import integer
 from teleop.cli_signals import exit_code, how_stopped, sigterm_as_interrupt
 from teleop.generate.protocol import FRAME_MODES, PRESETS, get_preset
 
 __all__ = ["register_generate", "register_snapshot"]
 
+_SEED = integer("an integer", 0)
+_POSITIVE = integer("an integer", 1)
+
 
 # -- argument types: refuse bad values while parsing, before any work ------------------------------
-def _integer(text: str, what: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-
-
-def _seed(text: str) -> int:
-    v = _integer(text, "an integer ≥ 0")
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"the seed must be an integer ≥ 0, got {v}")
-    return v
-
-
-def _positive(text: str) -> int:
-    v = _integer(text, "an integer ≥ 1")
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer ≥ 1, got {v}")
-    return v
 
 
 def _workers(text: str) -> int:
-    v = _integer(text, "a number of worker processes ≥ 1, or -1 for one per core")
+    what = "a number of worker processes ≥ 1, or -1 for one per core"
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
     if v < 1 and v != -1:
         raise argparse.ArgumentTypeError(
             f"expected a number of worker processes ≥ 1, or -1 for one per core, got {v}"
@@ -147,12 +136,12 @@ def register_generate(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--preset", default="mini", choices=sorted(PRESETS), help="protocol preset (default mini)")
     p.add_argument("--out", required=True, type=Path, help="output directory")
-    p.add_argument("--subjects", type=_positive, help="number of subjects (overrides the preset)")
-    p.add_argument("--reps", type=_positive, help="repetitions per motion (overrides the preset)")
+    p.add_argument("--subjects", type=_POSITIVE, help="number of subjects (overrides the preset)")
+    p.add_argument("--reps", type=_POSITIVE, help="repetitions per motion (overrides the preset)")
     p.add_argument(
         "--frames", choices=FRAME_MODES, help="Kinect frames kept: key (2 per trial) or all (30 fps)"
     )
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the data set, ≥ 0 (default 0)")
+    p.add_argument("--seed", type=_SEED, default=0, help="seed of the data set, ≥ 0 (default 0)")
     p.add_argument(
         "--n-jobs", type=_workers, default=-1, help="local worker processes, ≥ 1 (default -1: all cores)"
     )
@@ -196,6 +185,6 @@ def register_snapshot(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", required=True, type=Path, help="PNG file to write (its folder must exist)")
     p.add_argument("--hand-length", type=_hand_length, default=0.19, help="hand length in metres (0.17–0.21)")
-    p.add_argument("--seed", type=_seed, default=0, help="seed of the sensor noise, ≥ 0")
+    p.add_argument("--seed", type=_SEED, default=0, help="seed of the sensor noise, ≥ 0")
     p.add_argument("--overwrite", action="store_true", help="replace an existing file at --out")
     p.set_defaults(func=_cmd_snapshot)

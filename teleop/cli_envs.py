@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from him.cli.argtypes import integer
 from him.errors import InvalidInputError
 from him.motions import get_motion
 from him.recognition.recognizer import Recognizer
@@ -39,6 +40,9 @@ __all__ = [
     "run_evaluation",
     "train_small_recognizer",
 ]
+
+_COUNT = integer("an integer", 1)
+_SEED = integer("an integer seed", 0, 2**31 - 1)
 
 ENV_CHOICES = ("all", "him/HandPrimitive-v0", "him/HIMTeleop-v0")
 """Values of ``--env``."""
@@ -191,24 +195,6 @@ def format_table(rows: Sequence[EvaluationRow], *, title: str | None = None) -> 
 
 
 # -- the verb --------------------------------------------------------------------------------------
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer ≥ 1, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer ≥ 1, got {v}")
-    return v
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer seed ≥ 0, got {text!r}") from None
-    if not 0 <= v < 2**31:
-        raise argparse.ArgumentTypeError(f"expected an integer seed in 0–{2**31 - 1}, got {v}")
-    return v
 
 
 def check_arguments(args: argparse.Namespace) -> tuple[list[str], Recognizer | None, Path | None]:
@@ -274,9 +260,9 @@ def register_evaluate_env(sub: argparse._SubParsersAction) -> None:
         "generated data set (two subjects).",
     )
     p.add_argument("--env", default="all", choices=ENV_CHOICES, help="environment id, or all (default all)")
-    p.add_argument("--episodes", type=_count, default=5, help="episodes per policy (default 5)")
+    p.add_argument("--episodes", type=_COUNT, default=5, help="episodes per policy (default 5)")
     p.add_argument(
-        "--seed", type=_seed, default=0, help="seed of the first episode and of the small model (default 0)"
+        "--seed", type=_SEED, default=0, help="seed of the first episode and of the small model (default 0)"
     )
     p.add_argument(
         "--hand", default="robot", help="human, robot, or the path of a hand .toml (default robot)"

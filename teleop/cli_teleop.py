@@ -18,12 +18,12 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
+from him.cli.argtypes import number
 from him.errors import InvalidInputError
 from him.recognition.recognizer import Recognizer
 from him.stream.source import Source
@@ -32,27 +32,10 @@ from teleop.session_decisions import SWITCH_MODES
 
 __all__ = ["open_source", "parse_source", "register_demo", "register_teleop"]
 
+_SECONDS = number("a number of seconds", 0, lo_open=True)
+_SETTLE = number("a number of seconds", 0, 5)
+
 SOURCE_KINDS = ("file", "lsl", "synthetic")
-
-
-def _seconds(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number of seconds > 0, got {text}")
-    return v
-
-
-def _settle(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds in 0–5, got {text!r}") from None
-    if not 0 <= v <= 5:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds in 0–5, got {text}")
-    return v
 
 
 # -- sources ---------------------------------------------------------------------------------------
@@ -286,7 +269,7 @@ def register_teleop(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--hand", default="robot", help="human, robot, or the path of a hand .toml (default robot)"
     )
-    p.add_argument("--duration", type=_seconds, default=None, help="stop after this many seconds of stream")
+    p.add_argument("--duration", type=_SECONDS, default=None, help="stop after this many seconds of stream")
     p.add_argument("--video", default=None, help="MP4 file to write (demonstrator | hand, labels, EMG)")
     p.add_argument("--summary", default=None, help="JSON file to write: every decision, metrics, timings")
     p.add_argument("--viewer", action="store_true", help="open MuJoCo's viewer (needs a display)")
@@ -297,7 +280,7 @@ def register_teleop(sub: argparse._SubParsersAction) -> None:
         help="which motion decision of a segment the hand executes: the first (commit, default), the "
         "one in effect --settle-s after it (settle), or every one (follow)",
     )
-    p.add_argument("--settle-s", type=_settle, default=0.3, help="the wait of --switch settle, 0–5 s (0.3)")
+    p.add_argument("--settle-s", type=_SETTLE, default=0.3, help="the wait of --switch settle, 0–5 s (0.3)")
     p.add_argument(
         "--no-realtime",
         dest="realtime",

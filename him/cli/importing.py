@@ -11,10 +11,15 @@ import argparse
 import sys
 from pathlib import Path
 
+from him.cli.argtypes import integer, number
 from him.data.importers import EMG_UNITS, FORMAT_HELP, IMPORT_FORMATS, LABEL_TRACKS, import_to_dataset
 from him.data.recording import Recording
 
 __all__ = ["cmd_import", "register"]
+
+_RATE = number("a sampling rate", 0, unit="Hz", lo_open=True)
+_SUBJECT = integer("a subject id", 0)
+_SESSION = integer("a session number", 1)
 
 INTERRUPTED = 130
 """Exit code after Ctrl-C (128 + SIGINT), as a shell reports it."""
@@ -22,33 +27,6 @@ INTERRUPTED = 130
 
 def _names(text: str) -> tuple[str, ...]:
     return tuple(t.strip() for t in text.split(",") if t.strip())
-
-
-def _rate(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a sampling rate in Hz, got {text!r}") from None
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite rate > 0 Hz, got {text!r}")
-    return v
-
-
-def _non_negative(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return v
-
-
-def _session(text: str) -> int:
-    v = _non_negative(text)
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a session number >= 1, got {text!r}")
-    return v
 
 
 def _summary(rec: Recording, path: Path) -> str:
@@ -139,7 +117,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--pattern", help="csv: file names, fields {subject} {session} {gesture} {repetition}, * wildcards"
     )
-    p.add_argument("--fs", type=_rate, help="EMG sampling rate, Hz (overrides the file's)")
+    p.add_argument("--fs", type=_RATE, help="EMG sampling rate, Hz (overrides the file's)")
     p.add_argument("--unit", choices=EMG_UNITS, help="EMG unit (overrides the file's; counts = unknown)")
     p.add_argument(
         "--classes", type=_names, help="class names in motion-id order, comma-separated (rest allowed)"
@@ -147,8 +125,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--time-column", help="csv: a time column to drop (header name or 0-based index)")
     p.add_argument("--emg-stream", help="xdf: name of the EMG stream")
     p.add_argument("--marker-stream", help="xdf: name of the marker stream")
-    p.add_argument("--subject", type=_non_negative, help="subject id (overrides the file's)")
-    p.add_argument("--session", type=_session, help="session number >= 1 (overrides the file's)")
+    p.add_argument("--subject", type=_SUBJECT, help="subject id (overrides the file's)")
+    p.add_argument("--session", type=_SESSION, help="session number >= 1 (overrides the file's)")
     p.add_argument(
         "--label-track", choices=LABEL_TRACKS, help="what the labels follow (default: the format's)"
     )

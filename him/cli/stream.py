@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from him.cli.argtypes import integer, number
 from him.data import Recording, open_dataset, read_recording
 from him.errors import DataFormatError, InvalidInputError
 from him.stream._pylsl import import_pylsl
@@ -24,40 +25,13 @@ from him.stream.source import Chunk
 
 __all__ = ["cmd_stream", "load_recording", "register"]
 
-
-def _chunk_ms(text: str) -> float:
-    lo, hi = (1000 * v for v in CHUNK_S_RANGE)
-    try:
-        ms = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"chunk length must be a number of ms, got {text!r}") from None
-    if not lo <= ms <= hi:
-        raise argparse.ArgumentTypeError(f"chunk length must be {lo:g}–{hi:g} ms, got {text}")
-    return ms
-
-
-def _seconds(text: str) -> float:
-    try:
-        s = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
-    if not 0 < s < float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite number of seconds > 0, got {text}")
-    return s
+_CHUNK_MS = number("a chunk length", *(1000 * v for v in CHUNK_S_RANGE), unit="ms")
+_SECONDS = number("a number of seconds", 0, lo_open=True)
+_SUBJECT = integer("a subject id", 0)
 
 
 def _wait(text: str) -> float:
-    return 0.0 if text.strip() in ("0", "0.0") else _seconds(text)
-
-
-def _subject(text: str) -> int:
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"subject must be an integer id ≥ 0, got {text!r}") from None
-    if n < 0:
-        raise argparse.ArgumentTypeError(f"subject must be an integer id ≥ 0, got {n}")
-    return n
+    return 0.0 if text.strip() in ("0", "0.0") else _SECONDS(text)
 
 
 def _name(text: str) -> str:
@@ -171,11 +145,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("recording", help="recording file (.h5) or data-set folder")
     p.add_argument("--name", required=True, type=_name, help="LSL stream name (markers: NAME-markers)")
-    p.add_argument("--subject", type=_subject, default=None, help="subject id, to pick from a data set")
+    p.add_argument("--subject", type=_SUBJECT, default=None, help="subject id, to pick from a data set")
     p.add_argument("--no-realtime", dest="realtime", action="store_false", help="publish as fast as possible")
-    p.add_argument("--chunk-ms", type=_chunk_ms, default=20.0, help="chunk length, 5–50 ms (default 20)")
+    p.add_argument("--chunk-ms", type=_CHUNK_MS, default=20.0, help="chunk length, 5–50 ms (default 20)")
     p.add_argument("--loop", action="store_true", help="start over at the end, until Ctrl-C or --duration")
-    p.add_argument("--duration", type=_seconds, default=None, help="stop after this many seconds of signal")
+    p.add_argument("--duration", type=_SECONDS, default=None, help="stop after this many seconds of signal")
     p.add_argument("--no-markers", action="store_true", help="do not publish the marker stream")
     p.add_argument(
         "--wait", type=_wait, default=0.0, help="wait up to this many s for a consumer before starting"

@@ -62,15 +62,15 @@ def test_defaults_and_help():
 @pytest.mark.parametrize(
     ("extra", "match"),
     [
-        (["--chunk-ms", "4"], r"argument --chunk-ms: chunk length must be 5–50 ms, got 4"),
-        (["--chunk-ms", "60"], r"chunk length must be 5–50 ms, got 60"),
-        (["--chunk-ms", "fast"], r"chunk length must be a number of ms, got 'fast'"),
-        (["--duration", "0"], r"argument --duration: expected a finite number of seconds > 0, got 0"),
-        (["--duration", "inf"], r"expected a finite number of seconds > 0, got inf"),
-        (["--duration", "1s"], r"expected a number of seconds, got '1s'"),
-        (["--subject", "-1"], r"argument --subject: subject must be an integer id ≥ 0, got -1"),
-        (["--subject", "one"], r"subject must be an integer id ≥ 0, got 'one'"),
-        (["--wait", "-2"], r"argument --wait: expected a finite number of seconds > 0, got -2"),
+        (["--chunk-ms", "4"], r"argument --chunk-ms: expected a chunk length in 5–50 ms, got '4'"),
+        (["--chunk-ms", "60"], r"expected a chunk length in 5–50 ms, got '60'"),
+        (["--chunk-ms", "fast"], r"expected a chunk length in 5–50 ms, got 'fast'"),
+        (["--duration", "0"], r"argument --duration: expected a number of seconds > 0, got '0'"),
+        (["--duration", "inf"], r"expected a number of seconds > 0, got 'inf'"),
+        (["--duration", "1s"], r"expected a number of seconds > 0, got '1s'"),
+        (["--subject", "-1"], r"argument --subject: expected a subject id ≥ 0, got '-1'"),
+        (["--subject", "one"], r"expected a subject id ≥ 0, got 'one'"),
+        (["--wait", "-2"], r"argument --wait: expected a number of seconds > 0, got '-2'"),
     ],
 )
 def test_bad_options_are_refused(extra, match, capsys):

@@ -46,8 +46,8 @@ def test_the_verb_prints_and_writes_the_table(him_main, tmp_path, capsys):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--episodes", "0"], "argument --episodes: expected an integer ≥ 1, got 0"),
-        (["--seed", "-1"], "argument --seed: expected an integer seed in 0–2147483647, got -1"),
+        (["--episodes", "0"], "argument --episodes: expected an integer ≥ 1, got '0'"),
+        (["--seed", "-1"], "argument --seed: expected an integer seed in 0–2147483647, got '-1'"),
         (["--env", "him/Nope-v0"], "argument --env: invalid choice: 'him/Nope-v0'"),
     ],
 )

@@ -59,13 +59,13 @@ def _partials(root: Path) -> list[str]:
 @pytest.mark.parametrize(
     ("argv", "match"),
     [
-        (["--seed", "-1"], "argument --seed: the seed must be an integer ≥ 0, got -1"),
+        (["--seed", "-1"], "argument --seed: expected an integer ≥ 0, got '-1'"),
         (["--seed", "x"], "argument --seed: expected an integer ≥ 0, got 'x'"),
         (["--n-jobs", "0"], "argument --n-jobs: expected a number of worker processes ≥ 1, or -1"),
         (["--n-jobs", "-3"], "argument --n-jobs: expected a number .* got -3"),
         (["--n-jobs", "two"], "argument --n-jobs: expected a number of worker processes"),
-        (["--subjects", "0"], "argument --subjects: expected an integer ≥ 1, got 0"),
-        (["--reps", "-2"], "argument --reps: expected an integer ≥ 1, got -2"),
+        (["--subjects", "0"], "argument --subjects: expected an integer ≥ 1, got '0'"),
+        (["--reps", "-2"], "argument --reps: expected an integer ≥ 1, got '-2'"),
     ],
 )
 def test_generate_arguments_are_checked_while_parsing(tmp_path, capsys, no_work, argv, match):
@@ -81,7 +81,7 @@ def test_generate_arguments_are_checked_while_parsing(tmp_path, capsys, no_work,
 @pytest.mark.parametrize(
     ("argv", "match"),
     [
-        (["--seed", "-5"], "argument --seed: the seed must be an integer ≥ 0, got -5"),
+        (["--seed", "-5"], "argument --seed: expected an integer ≥ 0, got '-5'"),
         (["--hand-length", "0.5"], r"argument --hand-length: the hand length must be within 0.17–0.21 m"),
         (["--hand-length", "nan"], r"argument --hand-length: the hand length must be within"),
         (["--hand-length", "long"], r"argument --hand-length: expected a length in metres"),

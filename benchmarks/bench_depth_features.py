@@ -6,7 +6,8 @@ real Kinect v1 depth crops of ``../shared/data/real/asl_kinect_depth`` when pres
 length 580 px assumed), and the time this implies for the paper's 2000 colour + depth images. The
 compiled path (numba) and the numpy path (``HIM_DEPTH_BACKEND=numpy``) run side by side, frame after
 frame, with a floor: one OpenCV pass over the crop (a 5 × 5 median filter of its 8-bit mask), and the
-ratios between them; the vectors of both paths are checked equal.
+ratios between them; the vectors of both paths are checked equal. Beside the wall-clock medians, the
+medians of the calling thread's CPU time (``cpu``), steadier on a machine that other processes share.
 
     python benchmarks/bench_depth_features.py [--quick]
 """
@@ -55,7 +56,7 @@ def time_frames(
 ) -> tuple[dict[str, float], float]:
     """Median seconds per frame of each path and of the floor over ``repeats`` passes; valid fraction."""
     params = KinectFeatureParams()
-    times: dict[str, list[float]] = {"numba": [], "numpy": [], "floor": []}
+    times: dict[str, list[float]] = {"numba": [], "numpy": [], "floor": [], "numba_cpu": [], "numpy_cpu": []}
     valid = 0
     for rep in range(repeats):
         for depth, rgb in frames:
@@ -63,9 +64,10 @@ def time_frames(
             vectors = []
             for backend in ("numba", "numpy"):
                 os.environ["HIM_DEPTH_BACKEND"] = backend
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.thread_time()
                 r = kinect_features(depth, rgb, k, params)
                 times[backend].append(time.perf_counter() - t0)
+                times[f"{backend}_cpu"].append(time.thread_time() - c0)
                 vectors.append(r.vector)
             mask = (depth > 0).astype(np.uint8)
             t0 = time.perf_counter()
@@ -84,8 +86,9 @@ def report(name: str, frames: list[tuple[np.ndarray, np.ndarray | None]], repeat
     shape = "x".join(str(s) for s in frames[0][0].shape)
     fast, ref, floor = t["numba"], t["numpy"], t["floor"]
     print(
-        f"{name:<28} {len(frames):>4} frames ({shape} first)  numba {1e3 * fast:6.2f} ms  numpy "
-        f"{1e3 * ref:6.2f} ms ({ref / fast:4.1f}x)  floor {1e3 * floor:5.3f} ms "
+        f"{name:<28} {len(frames):>4} frames ({shape} first)  numba {1e3 * fast:6.2f} ms "
+        f"(cpu {1e3 * t['numba_cpu']:5.2f})  numpy {1e3 * ref:6.2f} ms (cpu {1e3 * t['numpy_cpu']:5.2f}; "
+        f"{ref / fast:4.1f}x)  floor {1e3 * floor:5.3f} ms "
         f"(numba {fast / floor:5.1f}x)  {PAPER_FRAMES} frames: {PAPER_FRAMES * fast:5.2f} s  "
         f"valid {100 * ok:5.1f} %"
     )

@@ -10,7 +10,9 @@ Usage: ``python benchmarks/bench_kinect_model.py [--quick]``
    camera 0.75 m away with the Kinect's field of view), of render + model on the full frame, and of
    render + model on the 200 × 200 crop around the hand, for each backend of the model (numpy, and
    numba when installed); the model's added time as a fraction of the render (target ≤ 30 %). Medians
-   of ``time.perf_counter``. The plane check runs on the default backend (``HIM_DEPTH_BACKEND``).
+   of ``time.perf_counter``, and of the model's CPU time (``time.thread_time``: what the model costs
+   when other processes share the cores, which stretch the wall-clock times). The plane check runs on
+   the default backend (``HIM_DEPTH_BACKEND``).
 """
 
 from __future__ import annotations
@@ -99,6 +101,7 @@ def speed_check(n: int) -> None:
     # Interleaved, so that load from other processes on the machine hits everything alike.
     t_render: list[float] = []
     t_model = {(b, part): [] for b in backends for part in ("full", "crop")}
+    cpu_model = {(b, part): [] for b in backends for part in ("full", "crop")}
     valid = 0.0
     for _ in range(n + 3):
         t0 = time.perf_counter()
@@ -106,13 +109,15 @@ def speed_check(n: int) -> None:
         t_render.append(time.perf_counter() - t0)
         crop, _ = crop_around(depth, (320, 240), 200)
         for b, (sim_full, sim_crop) in sims.items():
-            t1 = time.perf_counter()
+            c1, t1 = time.thread_time(), time.perf_counter()
             full = sim_full(depth, rng, far=far)
-            t2 = time.perf_counter()
+            c2, t2 = time.thread_time(), time.perf_counter()
             sim_crop(crop, rng, far=far)
-            t3 = time.perf_counter()
+            c3, t3 = time.thread_time(), time.perf_counter()
             t_model[b, "full"].append(t2 - t1)
             t_model[b, "crop"].append(t3 - t2)
+            cpu_model[b, "full"].append(c2 - c1)
+            cpu_model[b, "crop"].append(c3 - c2)
         valid = float(np.mean(full > 0))
     r = float(np.median(t_render[3:])) * 1e3  # warm-up frames (and the first compile) are not counted
     print(f"speed ({n} frames, medians; {valid:.0%} of the full frame has a reading)")
@@ -128,6 +133,8 @@ def speed_check(n: int) -> None:
             f"   [{b:5s}] added by the model: full frame +{f / r:.0%}, crop +{c / r:.0%} of the render"
             f" (ratio {(r + f) / r:.2f}, {(r + c) / r:.2f}; target ≤ +30 %)"
         )
+        fc, cc = (float(np.median(cpu_model[b, part][3:])) * 1e3 for part in ("full", "crop"))
+        print(f"   [{b:5s}] model CPU time: full frame {fc:.2f} ms, crop {cc:.2f} ms")
     renderer.close()
 
 

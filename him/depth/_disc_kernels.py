@@ -13,8 +13,11 @@ cumulative sums of its fixed-point weights along the row. :func:`disc_sums_table
 binary mask row by row: along a row the mask is a few runs, and a run ``[a, b]`` weighs
 ``C[b] − C[a − 1]``, read for 16 radii at once (the radii are the table's last axis, added as int64
 vectors by :func:`him.depth._numba.add_lanes`). The runs come from :func:`row_transitions`, the next
-change of the mask along each row. About 1 ms for the 15 paper radii at the ~1600 bilinear corners of a
-hand contour in a 200 × 200 crop, against 4 ms for summing each disc's interior runs and rim pixels.
+change of the mask along each row. A disc's rows ``dy`` and ``−dy`` are the same, so the table keeps
+``dy >= 0`` (half the memory, which the sums mostly wait on); two centres one row apart are summed in
+one walk down their rows; a stretch of rows whose window ends inside the mask adds its row totals as one
+difference of their running sums. About 0.6 ms for the 15 paper radii at the ~1500 bilinear corners of
+a hand contour in a 200 × 200 crop, against 4 ms for summing each disc's interior runs and rim pixels.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ __all__ = [
     "disc_fractions",
     "disc_sums_table",
     "disc_tables",
+    "edge_counts",
     "pairwise_sum32",
     "row_transitions",
 ]
@@ -95,13 +99,14 @@ def pairwise_sum32(a: np.ndarray, n: int) -> np.float32:
 
 
 def disc_tables(radii: np.ndarray, grid: np.ndarray, table: np.ndarray, raw: np.ndarray) -> None:
-    """Row-cumulative fixed-point disc weights: ``table[dy + m, j, u]`` = Σ of disc ``u``'s weights of row
-    ``dy`` at ``dx <= j − m − 1`` (``j`` in ``[0, 2m + 1]``), in units of ``2^-FIXED_BITS``.
+    """Row-cumulative fixed-point disc weights: ``table[dy, j, u]`` = Σ of disc ``u``'s weights of row
+    ``±dy`` at ``dx <= j − m − 1`` (``dy`` in ``[0, m]``, ``j`` in ``[0, 2m + 1]``), in units of
+    ``2^-FIXED_BITS``. The rows ``dy`` and ``−dy`` of a disc are the same: one of them is kept.
 
     Args:
         radii: (U,) float64 disc radii in pixels, ``ceil(r + 0.5) <= m``.
         grid: (2m + 1, 2m + 1) float32 distances of the pixel centres to the centre pixel.
-        table: (2m + 1, 2m + 2, L) int64 with ``L >= U``, filled (lanes past U with 0).
+        table: (m + 1, 2m + 2, L) int64 with ``L >= U``, filled (lanes past U with 0).
         raw: ((2m + 1)²,) float32 scratch.
     """
     m = grid.shape[0] // 2
@@ -116,14 +121,19 @@ def disc_tables(radii: np.ndarray, grid: np.ndarray, table: np.ndarray, raw: np.
                 v = top - grid[m - n + i, m - n + j]
                 raw[i * side + j] = np.float32(0.0) if v < 0 else (np.float32(1.0) if v > 1 else v)
         total = pairwise_sum32(raw, side * side)
-        for dy in range(-n, n + 1):
+        inner = np.int64(np.rint(np.float64(np.float32(1.0) / total) * _SCALE))
+        for dy in range(n + 1):
             acc = np.int64(0)
-            for j in range(1, 2 * m + 2):
-                dx = j - 1 - m
-                if abs(dx) <= n:
-                    k = raw[(dy + n) * side + dx + n] / total
-                    acc += np.int64(np.rint(np.float64(k) * _SCALE))
-                table[dy + m, j, u] = acc
+            at = (dy + n) * side + n
+            for j in range(m - n + 1, m + n + 2):  # the disc's columns; 0 before, the row's total after
+                v = raw[at + j - 1 - m]
+                if v == 1.0:
+                    acc += inner
+                elif v > 0.0:
+                    acc += np.int64(np.rint(np.float64(v / total) * _SCALE))
+                table[dy, j, u] = acc
+            for j in range(m + n + 2, 2 * m + 2):
+                table[dy, j, u] = acc
 
 
 def row_transitions(mask: np.ndarray, nxt: np.ndarray) -> None:
@@ -136,9 +146,26 @@ def row_transitions(mask: np.ndarray, nxt: np.ndarray) -> None:
     h, w = mask.shape
     for y in range(h):
         nxt[y, w] = w
+        t = w
         for x in range(w - 1, 0, -1):
-            nxt[y, x] = x if mask[y, x] != mask[y, x - 1] else nxt[y, x + 1]
-        nxt[y, 0] = nxt[y, 1] if w > 1 else w
+            if mask[y, x] != mask[y, x - 1]:
+                t = x
+            nxt[y, x] = t
+        nxt[y, 0] = t
+
+
+def edge_counts(mask: np.ndarray) -> tuple[int, int]:
+    """The number of changes of ``mask`` (H, W) along its rows and along its columns."""
+    h, w = mask.shape
+    along_rows = 0
+    along_cols = 0
+    for y in range(h):
+        for x in range(1, w):
+            along_rows += mask[y, x] != mask[y, x - 1]
+        if y > 0:
+            for x in range(w):
+                along_cols += mask[y, x] != mask[y - 1, x]
+    return along_rows, along_cols
 
 
 def disc_sums_table(
@@ -146,40 +173,79 @@ def disc_sums_table(
     nxt: np.ndarray,
     ys: np.ndarray,
     xs: np.ndarray,
+    below: np.ndarray,
     table: np.ndarray,
+    totals: np.ndarray,
     acc: np.ndarray,
     out: np.ndarray,
 ) -> None:
     """``out[u, j]``: the weighted sum of disc ``u`` over ``mask`` centred on ``(ys[j], xs[j])``, float32.
 
+    Two centres one row apart read the same rows of the mask (but one): such a pair is summed in one walk
+    down its rows, each run adding to both. Consecutive rows whose window ends inside the mask add their
+    row totals at once, from their running sums ``totals``.
+
     Args:
         mask: (H, W) uint8 binary image; every disc lies inside it.
         nxt: (H, W + 1) int32 from :func:`row_transitions`.
         ys, xs: (n,) int64 disc centres.
-        table: (2m + 1, 2m + 2, L) int64 from :func:`disc_tables`, L a multiple of ``LANES``.
-        acc: (LANES,) int64 scratch.
+        below: (n,) int64: the index of the centre one row below centre ``j`` summed with it, −1 for
+            none, −2 for a centre summed with the one above it.
+        table: (m + 1, 2m + 2, L) int64 from :func:`disc_tables`, L a multiple of ``LANES``.
+        totals: (2m + 2, L) int64: ``totals[i]`` = Σ of the row totals ``table[|dy|, 2m + 1]`` of the rows
+            ``dy < i − m``.
+        acc: (2, LANES) int64 scratch.
         out: (U, n) float32 with ``U <= L``, filled.
     """
-    m = table.shape[0] // 2
+    m = table.shape[0] - 1
     width, n_lanes = table.shape[1], table.shape[2]
     flat = table.ravel()
+    tot = totals.ravel()
+    top, bottom = acc[0], acc[1]
     for g in range(0, out.shape[0], LANES):
         for j in range(ys.size):
+            q = below[j]
+            if q == -2:
+                continue
             cy, cx = ys[j], xs[j]
             x0, x1 = cx - m, cx + m
-            acc[:] = 0
-            for dy in range(-m, m + 1):
-                y = cy + dy
-                row = (dy + m) * width
+            top[:] = 0
+            bottom[:] = 0
+            last = cy + m + 1 if q >= 0 else cy + m
+            block = -1  # the first row of the current rows ending inside the mask
+            for y in range(cy - m, last + 2):
+                if y > last or not mask[y, x1]:
+                    if block >= 0:  # rows block … y − 1 add their totals
+                        a, b = max(block, cy - m), min(y - 1, cy + m)
+                        if a <= b:
+                            add_lanes(top, tot, (b - cy + m + 1) * n_lanes + g, False)
+                            add_lanes(top, tot, (a - cy + m) * n_lanes + g, True)
+                        a, b = max(block, cy - m + 1), min(y - 1, cy + m + 1)
+                        if q >= 0 and a <= b:
+                            add_lanes(bottom, tot, (b - cy + m) * n_lanes + g, False)
+                            add_lanes(bottom, tot, (a - cy - 1 + m) * n_lanes + g, True)
+                        block = -1
+                    if y > last:
+                        break
+                elif block < 0:
+                    block = y
+                row_a = abs(y - cy) * width
+                row_b = abs(y - cy - 1) * width
+                in_a = y <= cy + m
+                in_b = q >= 0 and y >= cy - m + 1
                 t = nxt[y, x0 + 1]
                 while t <= x1:
                     # A run starts at t (less the weights before it) or ended at t − 1.
-                    add_lanes(acc, flat, (row + t - cx + m) * n_lanes + g, mask[y, t] != 0)
+                    start = mask[y, t] != 0
+                    if in_a:
+                        add_lanes(top, flat, (row_a + t - cx + m) * n_lanes + g, start)
+                    if in_b:
+                        add_lanes(bottom, flat, (row_b + t - cx + m) * n_lanes + g, start)
                     t = nxt[y, t + 1]
-                if mask[y, x1]:
-                    add_lanes(acc, flat, (row + width - 1) * n_lanes + g, False)
             for u in range(min(LANES, out.shape[0] - g)):
-                out[g + u, j] = np.float32(acc[u]) * _INV_SCALE
+                out[g + u, j] = np.float32(top[u]) * _INV_SCALE
+                if q >= 0:
+                    out[g + u, q] = np.float32(bottom[u]) * _INV_SCALE
 
 
 def disc_fractions(
@@ -189,6 +255,7 @@ def disc_fractions(
     iv: np.ndarray,
     weights: np.ndarray,
     table: np.ndarray,
+    totals: np.ndarray,
     slot: np.ndarray,
     transposed: bool,
     out: np.ndarray,
@@ -205,8 +272,8 @@ def disc_fractions(
         mask: (H, W) uint8 binary image, or its transpose; every disc lies inside it.
         nxt: from :func:`row_transitions` of ``mask``.
         iu, iv: (n,) int64 top-left corners; weights: (4, n) float64.
-        table: (2m + 1, 2m + 2, L) int64 from :func:`disc_tables`.
-        slot: (H·W,) int64 scratch, all −1 (left so).
+        table: (m + 1, 2m + 2, L) int64 from :func:`disc_tables`; totals: as :func:`disc_sums_table`.
+        slot: (H·W,) int32 scratch, all −1 (left so).
         out: (U, n) float64, filled.
     """
     w = mask.shape[0] if transposed else mask.shape[1]
@@ -226,11 +293,20 @@ def disc_fractions(
                     ys[nc], xs[nc] = y, x
                     nc += 1
                 at[q, j] = s
+    # Pairs of centres one row apart in ``mask`` (one column apart when it is transposed).
+    below = np.full(nc, -1, np.int64)
+    step = 1 if transposed else w
+    for c in range(nc):
+        if below[c] == -1:
+            s = slot[ys[c] * w + xs[c] + step]
+            if s >= 0 and below[s] == -1:
+                below[c], below[s] = s, -2
     sums = np.empty((out.shape[0], nc), np.float32)
+    acc = np.empty((2, LANES), np.int64)
     if transposed:
-        disc_sums_table(mask, nxt, xs[:nc], ys[:nc], table, np.empty(LANES, np.int64), sums)
+        disc_sums_table(mask, nxt, xs[:nc], ys[:nc], below, table, totals, acc, sums)
     else:
-        disc_sums_table(mask, nxt, ys[:nc], xs[:nc], table, np.empty(LANES, np.int64), sums)
+        disc_sums_table(mask, nxt, ys[:nc], xs[:nc], below, table, totals, acc, sums)
     for c in range(nc):
         slot[ys[c] * w + xs[c]] = -1
     for u in range(out.shape[0]):

@@ -3,8 +3,8 @@
 
 * :func:`noise_field`: the unit noise correlated over the correlation window, exactly as
   :func:`him.depth.disparity.correlated_noise_int` computes it: integer white deviates from the 16-bit
-  draws, their tent sums in int64 (each row's horizontal tent, :func:`tent_row`, then two running
-  ``k``-row sums), scaled once to float32.
+  draws, their tent sums as exact integers (each row's horizontal tent, :func:`tent_row`, then two
+  running ``k``-row sums in float64), scaled once to float32.
 * :func:`resample_frame`: the lateral jitter (each output pixel takes the reading at its jittered
   position, borders replicate).
 """
@@ -16,26 +16,32 @@ import numpy as np
 __all__ = ["noise_field", "resample_frame", "tent_row"]
 
 
-def tent_row(white: np.ndarray, k: int, box: np.ndarray, out: np.ndarray) -> None:
-    """A row of ``W + 2(k − 1)`` integer white deviates summed under the ``2k − 1``-px tent: ``out`` (W,)
-    int64, exact (two running ``k``-px box sums).
+def tent_row(white: np.ndarray, k: int, out: np.ndarray) -> None:
+    """A row of ``W + 2(k − 1)`` integer white deviates summed under the ``2k − 1``-px tent, exact.
 
-    ``box``: (W + k − 1,) int64 scratch.
+    One serial pass of two running int64 sums: the tent's second difference is that of the deviates
+    under the 3-tap ``1, −2, 1`` at 0, k and 2k px, so ``T[u + 1] = T[u] + D[u]`` and ``D[u + 1] =
+    D[u] + w[u] − 2 w[u + k] + w[u + 2k]``, from the first tent ``T[0]`` and its step ``D[0]``.
+
+    Args:
+        white: (W + 2(k − 1),) int32 deviates (units of ``2^-WHITE_BITS``).
+        k: window side.
+        out: (W,) float64, receives the tent sums (whole numbers below 2^53: exact).
     """
-    s = np.int64(0)
+    w = out.size
+    t = np.int64(0)
+    for i in range(2 * k - 1):
+        t += np.int64(min(i + 1, 2 * k - 1 - i)) * white[i]
+    d = np.int64(0)
     for i in range(k):
-        s += white[i]
-    box[0] = s
-    for u in range(1, box.size):
-        s += white[u + k - 1] - white[u - 1]
-        box[u] = s
-    s = np.int64(0)
-    for i in range(k):
-        s += box[i]
-    out[0] = s
-    for u in range(1, out.size):
-        s += box[u + k - 1] - box[u - 1]
-        out[u] = s
+        d += np.int64(white[k + i]) - np.int64(white[i])
+    out[0] = t
+    # Slices, so that no index needs a bounds or sign check.
+    a, b, c, o = white[: w - 1], white[k : k + w - 1], white[2 * k : 2 * k + w - 1], out[1:]
+    for u in range(w - 1):
+        t += d
+        d += (np.int64(a[u]) + np.int64(c[u])) - 2 * np.int64(b[u])
+        o[u] = t
 
 
 def noise_field(
@@ -51,14 +57,16 @@ def noise_field(
     """The unit noise correlated over the window, as :func:`him.depth.disparity.correlated_noise_int`.
 
     The white deviates ``gauss[bits]`` of (H + 2e) × (W + 2e) pixels (e = k − 1), row by row: each row's
-    horizontal tent (:func:`tent_row`), then two running ``k``-row sums (exact integers) give the tent
-    sums of field row ``j − 2e``; with ``scales = (c, c_own, unit)`` the field is
-    ``float32(tent · c) + c_own · float32(deviate) · unit``.
+    horizontal tent (:func:`tent_row`), then two running ``k``-row sums give the tent sums of field row
+    ``j − 2e``; with ``scales = (c, c_own, unit)`` the field is ``float32(tent · c) + c_own ·
+    float32(deviate) · unit``. The sums are whole numbers below 2^53 held in float64, so they are exact
+    whatever the order of the additions (the numpy path's int64 sums, to the last bit).
 
     Args:
         gauss: (65536,) int32 deviates; bits: the uint16 draws (row-major, the first (H + 2e)(W + 2e)).
-        whites: (e + 1, W + 2e) int32 ring of white rows; tents: (2k + 2, W) int64 rings of the rows'
-            tents and of their k-row sums, then the two running sums; work: (W + k − 1,) int64.
+        whites: (e + 1, W + 2e) int32 ring of white rows; tents: (2k + 2, W) 8-byte scratch, used as
+            float64: rings of the rows' tents and of their k-row sums, then the two running sums;
+            work: (W + k − 1,) 8-byte scratch, used as float64 for the row's tent.
         field: (H, W) float32, filled.
     """
     h, w = field.shape
@@ -66,30 +74,36 @@ def noise_field(
     ww = w + 2 * e
     nw = whites.shape[0]
     c_tent, c_own, unit = scales
-    hs, bs, s1, s2 = tents[:k], tents[k : 2 * k], tents[2 * k], tents[2 * k + 1]
-    tents[:] = 0
+    sums = tents.view(np.float64)
+    hs, bs, s1, s2 = sums[:k], sums[k : 2 * k], sums[2 * k], sums[2 * k + 1]
+    sums[:] = 0.0
+    row = work.view(np.float64)[:w]
     for j in range(h + 2 * e):
-        wr = whites[j % nw]
+        wr, draws = whites[j % nw], bits[j * ww : (j + 1) * ww]
         for i in range(ww):
-            wr[i] = gauss[bits[j * ww + i]]
+            wr[i] = gauss[draws[i]]
+        tent_row(wr, k, row)
         hj = hs[j % k]
-        for u in range(w):  # the row leaving the first k-row sum (0 while filling)
-            s1[u] -= hj[u]
-        tent_row(wr, k, work, hj)
-        for u in range(w):
-            s1[u] += hj[u]
-        if j < k - 1:
-            continue
-        bj = bs[(j - k + 1) % k]
-        for u in range(w):
-            s2[u] += s1[u] - bj[u]
-            bj[u] = s1[u]
         t = j - 2 * e
-        if t < 0:
+        if t < 0:  # filling the two k-row sums
+            for u in range(w):  # the row entering the first sum and the one leaving it (0 while filling)
+                s1[u] += row[u] - hj[u]
+                hj[u] = row[u]
+            if j >= k - 1:
+                bj = bs[(j - k + 1) % k]
+                for u in range(w):
+                    s2[u] += s1[u] - bj[u]
+                    bj[u] = s1[u]
             continue
-        own, f = whites[(t + e) % nw], field[t]
+        bj, own, f = bs[(j - k + 1) % k], whites[(t + e) % nw][e : e + w], field[t]
         for u in range(w):
-            f[u] = np.float32(np.float64(s2[u]) * c_tent) + c_own * (np.float32(own[u + e]) * unit)
+            x = s1[u] + (row[u] - hj[u])
+            hj[u] = row[u]
+            s1[u] = x
+            y = s2[u] + (x - bj[u])
+            bj[u] = x
+            s2[u] = y
+            f[u] = np.float32(y * c_tent) + c_own * (np.float32(own[u]) * unit)
 
 
 def resample_frame(

@@ -1,4 +1,5 @@
-"""The compiled path of the hand segmentation: :mod:`him.depth._segment_kernels` behind checks.
+"""The compiled path of the hand segmentation: :mod:`him.depth._segment_kernels` and
+:mod:`him.depth._mask_kernels` behind checks.
 
 Each function returns what the numpy and OpenCV code of :mod:`him.depth.segment` and
 :mod:`him.depth.plausibility` computes, bit for bit, or None where the compiled path is not available
@@ -16,6 +17,7 @@ from types import SimpleNamespace
 import cv2
 import numpy as np
 
+from him.depth import _mask_kernels as mk
 from him.depth import _segment_kernels as sk
 from him.depth._kernels import resolve_backend
 from him.depth._numba import compile_kernels
@@ -28,6 +30,7 @@ __all__ = [
     "largest_component",
     "median_depth",
     "ring_counts",
+    "skin_median",
     "skin_u8",
 ]
 
@@ -49,10 +52,11 @@ def _compiled() -> SimpleNamespace | None:
             sk.median_of,
             sk.largest_component,
             sk.ring_background,
-            sk.gaussian_density,
             sk.palm_start,
             sk._edt,
             sk.palm_circle,
+            mk.binary_median,
+            mk.gaussian_density,
         )
     )
 
@@ -84,7 +88,36 @@ def skin_u8(rgb: np.ndarray, lim: tuple[float, float, float, float, float]) -> n
     if k is None or not _skin_matches(rgb.shape[1]):
         return None
     out = np.empty(rgb.shape[:2], np.uint8)
-    k.skin_u8(np.ascontiguousarray(rgb), YCBCR_MATRIX, YCBCR_OFFSET, np.array(lim, np.float64), out)
+    r, g, b = cv2.split(np.ascontiguousarray(rgb))
+    k.skin_u8(r, g, b, YCBCR_MATRIX, YCBCR_OFFSET, np.array(lim, np.float64), out)
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _median_matches(k: int) -> bool:
+    """Whether the compiled binary median gives ``cv2.medianBlur``'s result for windows of side ``k``
+    on random masks of a few sizes (the frame's edges included)."""
+    kk = _compiled()
+    rng = np.random.default_rng(k)
+    for h, w in ((1, 1), (3, 40), (37, 53), (64, 7), (2 * k + 3, 2 * k + 5)):
+        for p in (0.2, 0.5, 0.8):
+            m = (rng.random((h, w)) < p).astype(np.uint8) * 255
+            out = np.empty((h, w), bool)
+            kk.binary_median(m, k, np.empty(w + k - 1, np.int32), np.empty(w + k, np.int32), out)
+            if not np.array_equal(out, cv2.medianBlur(m, k) > 127):
+                log.debug("compiled median differs from OpenCV's for %d x %d windows; using OpenCV", k, k)
+                return False
+    return True
+
+
+def skin_median(m255: np.ndarray, k: int) -> np.ndarray | None:
+    """``cv2.medianBlur(m255, k) > 127`` of a 0/255 (H, W) uint8 mask as (H, W) bool, or None."""
+    kk = kernels()
+    if kk is None or not _median_matches(k):
+        return None
+    out = np.empty(m255.shape, bool)
+    w = m255.shape[1]
+    kk.binary_median(m255, k, np.empty(w + k - 1, np.int32), np.empty(w + k, np.int32), out)
     return out
 
 
@@ -160,14 +193,16 @@ def _density_lanes(width: int) -> int:
     return lanes
 
 
-def _density(k: SimpleNamespace, hand_u8: np.ndarray, sigma: float, vec_end: int, box: tuple) -> np.ndarray:
+def _density(
+    k: SimpleNamespace, hand_u8: np.ndarray, sigma: float, vec_end: int, box: tuple, hand_only: bool = False
+) -> np.ndarray:
     taps = cv2.getGaussianKernel(_taps(sigma), sigma, cv2.CV_32F).ravel()
     h, w = hand_u8.shape
     out = np.zeros((h, w), np.float32)
     rows = np.empty((h + taps.size - 1, w), np.float32)
     sums = np.empty((taps.size, taps.size), np.float32)
     line = np.zeros(w + taps.size - 1, np.float32)
-    k.gaussian_density(hand_u8, taps, vec_end, np.array(box, np.int64), sums, rows, line, out)
+    k.gaussian_density(hand_u8, taps, vec_end, np.asarray(box, np.int64), sums, rows, line, out, hand_only)
     return out
 
 
@@ -184,9 +219,10 @@ def density_start(
         return None
     x, y, bw, bh = cv2.boundingRect(hand_u8)
     w = hand.shape[1]
-    density = _density(k, hand_u8, sigma, w - w % lanes, (y, y + bh - 1, x, x + bw - 1))
-    r, c = k.palm_start(hand, density, ratio)
+    box = np.array((y, y + bh - 1, x, x + bw - 1), np.int64)
+    density = _density(k, hand_u8, sigma, w - w % lanes, box, True)
+    r, c = k.palm_start(hand, density, ratio, box)
     gap = np.empty(hand.shape, np.int64)
     dist = np.empty(hand.shape, np.float32)
-    r, c, d = k.palm_circle(hand_u8, gap, dist, r, c, 2)
+    r, c, d = k.palm_circle(hand_u8, gap, dist, r, c, 2, box)
     return int(r), int(c), float(d)

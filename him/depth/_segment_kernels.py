@@ -13,25 +13,21 @@ rounds otherwise, the numpy path runs):
   first.
 * :func:`ring_background`: the count of the ring around the mask and of the background in it
   (:func:`him.depth.plausibility.hand_like_reason`), in one pass over OpenCV's two dilations.
-* :func:`gaussian_density`: ``cv2.GaussianBlur`` of the binary mask with a float32 kernel of at
-  least 7 taps and zero borders, on the mask's rows and columns only. OpenCV's separable filter adds
-  the row taps in order (for 0/1 pixels a sum of taps, read from a table of running sums when the
-  window holds one run of the mask) and the column taps as symmetric pairs with a fused multiply-add
-  on its vector lanes, and without one on the last ``W mod lanes`` columns.
 * :func:`palm_start` and :func:`palm_circle`: the template pixel nearest the mask's centroid, then
   the hill climb on the exact Euclidean distance to the nearest non-hand pixel, evaluated only where
   the climb looks (``cv2.distanceTransform(DIST_L2, DIST_MASK_PRECISE)`` over the frame is exact,
-  ``sqrt`` of an integer squared distance in float32).
+  ``sqrt`` of an integer squared distance in float32), in the hand's bounding box.
+
+The Gaussian density and the median filter of the skin mask are in :mod:`him.depth._mask_kernels`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from him.depth._numba import fma32, fma64
+from him.depth._numba import fma64
 
 __all__ = [
-    "gaussian_density",
     "kth_smallest",
     "largest_component",
     "median_of",
@@ -53,25 +49,34 @@ def ycbcr_values(rgb: np.ndarray, m: np.ndarray, off: np.ndarray, out: np.ndarra
                 out[y, x, c] = fma64(a2, m[c, 2], fma64(a1, m[c, 1], a0 * m[c, 0])) + off[c]
 
 
-def skin_u8(rgb: np.ndarray, m: np.ndarray, off: np.ndarray, lim: np.ndarray, out: np.ndarray) -> None:
+def skin_u8(
+    r: np.ndarray,
+    g: np.ndarray,
+    b: np.ndarray,
+    m: np.ndarray,
+    off: np.ndarray,
+    lim: np.ndarray,
+    out: np.ndarray,
+) -> None:
     """255 where the pixel is skin (Cr and Cb in range, chroma² at least ``lim[4]``), else 0.
 
     Args:
-        rgb: (H, W, 3) uint8.
+        r, g, b: (H, W) uint8 colour planes (contiguous rows: the compiler vectorises the loop).
         m, off: the (3, 3) matrix and (3,) offset of Eq. 16.
         lim: (5,) float64: Cr low, Cr high, Cb low, Cb high, smallest squared chroma.
         out: (H, W) uint8, filled.
     """
     h, w = out.shape
+    m10, m11, m12, m20, m21, m22 = m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2]
     for y in range(h):
+        rr, gg, bb, o = r[y], g[y], b[y], out[y]
         for x in range(w):
-            a0, a1, a2 = np.float64(rgb[y, x, 0]), np.float64(rgb[y, x, 1]), np.float64(rgb[y, x, 2])
-            cb = fma64(a2, m[1, 2], fma64(a1, m[1, 1], a0 * m[1, 0])) + off[1]
-            cr = fma64(a2, m[2, 2], fma64(a1, m[2, 1], a0 * m[2, 0])) + off[2]
+            a0, a1, a2 = np.float64(rr[x]), np.float64(gg[x]), np.float64(bb[x])
+            cb = fma64(a2, m12, fma64(a1, m11, a0 * m10)) + off[1]
+            cr = fma64(a2, m22, fma64(a1, m21, a0 * m20)) + off[2]
             d1, d2 = cb - 128.0, cr - 128.0
-            ok = cr >= lim[0] and cr <= lim[1] and cb >= lim[2] and cb <= lim[3]
-            ok = ok and d1 * d1 + d2 * d2 >= lim[4]
-            out[y, x] = 255 if ok else 0
+            ok = (cr >= lim[0]) & (cr <= lim[1]) & (cb >= lim[2]) & (cb <= lim[3])  # no branches
+            o[x] = np.uint8(255) * (ok & (d1 * d1 + d2 * d2 >= lim[4]))
 
 
 def kth_smallest(z: np.ndarray, sel: np.ndarray, use_sel: bool, k: int, buf: np.ndarray) -> np.float32:
@@ -211,102 +216,16 @@ def ring_background(
     return n_ring, n_bg
 
 
-def gaussian_density(
-    hand: np.ndarray,
-    k: np.ndarray,
-    vec_end: int,
-    box: np.ndarray,
-    sums: np.ndarray,
-    rows: np.ndarray,
-    line: np.ndarray,
-    out: np.ndarray,
-) -> None:
-    """``cv2.GaussianBlur(hand, ksize, σ, BORDER_CONSTANT)`` on the rows and columns of ``box``.
-
-    Args:
-        hand: (H, W) uint8 binary mask.
-        k: (K,) float32 Gaussian kernel, K odd and at least 7.
-        vec_end: columns below it get OpenCV's vector arithmetic (fused multiply-add), the rest its
-            scalar tail.
-        box: (4,) int64 ``y0, y1, x0, x1`` (inclusive): where the density is needed.
-        sums: (K, K) float32 scratch for the running sums of the taps (upper triangle filled here).
-        rows: (H + K − 1, W) float32 scratch, the row pass (K // 2 zero rows above and below).
-        line: (W + K − 1,) float32 scratch, zero at both ends: a mask row with K // 2 zeros each side.
-        out: (H, W) float32, the density inside ``box`` (not written elsewhere).
-    """
-    h, w = hand.shape
-    ks = k.size
-    r = ks // 2
-    y0, y1, x0, x1 = box[0], box[1], box[2], box[3]
-    for i0 in range(ks):
-        s = np.float32(0.0)
-        for i1 in range(i0, ks):
-            s += k[i1]
-            sums[i0, i1] = s
-    for y in range(max(y0 - r, 0), min(y1 + r, h - 1) + 1):
-        dst = rows[y + r]
-        # The row's runs: with one, each window reads its running sum from the table.
-        n_runs = 0
-        a = -1
-        b = -1
-        for x in range(w):
-            line[x + r] = np.float32(1.0) if hand[y, x] else np.float32(0.0)
-            if hand[y, x]:
-                if x == 0 or not hand[y, x - 1]:
-                    n_runs += 1
-                    a = x
-                b = x
-        if n_runs <= 1:
-            for x in range(x0, x1 + 1):
-                i0 = max(a - x + r, 0)
-                i1 = min(b - x + r, ks - 1)
-                dst[x] = sums[i0, i1] if n_runs == 1 and i0 <= i1 else np.float32(0.0)
-        else:  # the taps in order: adding f·0 = 0 leaves a sum unchanged
-            d = dst[x0 : x1 + 1]
-            for x in range(d.size):
-                d[x] = 0.0
-            for i in range(ks):
-                f = k[i]
-                src = line[x0 + i : x1 + 1 + i]
-                for x in range(d.size):
-                    d[x] = d[x] + f * src[x]
-    for y in range(y0 - r, y0):
-        if y < 0:
-            for x in range(x0, x1 + 1):
-                rows[y + r, x] = 0.0
-    for y in range(y1 + 1, y1 + r + 1):
-        if y >= h:
-            for x in range(x0, x1 + 1):
-                rows[y + r, x] = 0.0
-    xa = max(min(x1 + 1, vec_end), x0)
-    xb = max(x0, vec_end)
-    c0 = k[r]
-    for y in range(y0, y1 + 1):
-        o = out[y, x0 : x1 + 1]  # views from 0: the compiler vectorises loops over them
-        c = rows[y + r, x0 : x1 + 1]
-        for x in range(o.size):
-            o[x] = c0 * c[x]
-        ov, ot = out[y, x0:xa], out[y, xb : x1 + 1]
-        for i in range(1, r + 1):
-            f = k[r + i]
-            lo, hi = rows[y + r - i, x0:xa], rows[y + r + i, x0:xa]
-            for x in range(ov.size):
-                ov[x] = fma32(hi[x] + lo[x], f, ov[x])
-            lo, hi = rows[y + r - i, xb : x1 + 1], rows[y + r + i, xb : x1 + 1]
-            for x in range(ot.size):
-                ot[x] = ot[x] + f * (hi[x] + lo[x])
-
-
-def palm_start(hand: np.ndarray, density: np.ndarray, ratio: float) -> tuple[int, int]:
+def palm_start(hand: np.ndarray, density: np.ndarray, ratio: float, box: np.ndarray) -> tuple[int, int]:
     """The template pixel (hand with ``density >= float32(ratio · max)``) nearest the hand's centroid,
-    ``(row, col)``, ties to the first in raster order; (−1, −1) for an empty hand."""
-    h, w = hand.shape
+    ``(row, col)``, ties to the first in raster order; (−1, −1) for an empty hand. ``box``: (4,) int64
+    ``y0, y1, x0, x1`` (inclusive) holding every hand pixel."""
     n = 0
     sy = 0
     sx = 0
     top = np.float32(-np.inf)
-    for y in range(h):
-        for x in range(w):
+    for y in range(box[0], box[1] + 1):
+        for x in range(box[2], box[3] + 1):
             if hand[y, x]:
                 n += 1
                 sy += y
@@ -318,8 +237,8 @@ def palm_start(hand: np.ndarray, density: np.ndarray, ratio: float) -> tuple[int
     thr = np.float32(ratio * np.float64(top))
     best = np.inf
     br, bc = -1, -1
-    for y in range(h):
-        for x in range(w):
+    for y in range(box[0], box[1] + 1):
+        for x in range(box[2], box[3] + 1):
             if hand[y, x] and density[y, x] >= thr:
                 dy, dx = np.float64(y) - cy, np.float64(x) - cx
                 d = dy * dy + dx * dx
@@ -328,8 +247,9 @@ def palm_start(hand: np.ndarray, density: np.ndarray, ratio: float) -> tuple[int
     return br, bc
 
 
-def _edt(hand: np.ndarray, gap: np.ndarray, y: int, x: int) -> np.float32:
-    """Exact distance from ``(y, x)`` to the nearest non-hand pixel, the frame's outside included."""
+def _edt(hand: np.ndarray, gap: np.ndarray, y: int, x: int, y0: int, y1: int) -> np.float32:
+    """Exact distance from ``(y, x)`` to the nearest non-hand pixel, the frame's outside included (``gap``
+    is read in the rows ``y0 … y1`` that hold the hand)."""
     h = hand.shape[0]
     if not hand[y, x]:
         return np.float32(0.0)
@@ -341,13 +261,13 @@ def _edt(hand: np.ndarray, gap: np.ndarray, y: int, x: int) -> np.float32:
             best = min(best, d * d)
             break
         for yy in (y - d, y + d):
-            g = gap[yy, x]
+            g = gap[yy, x] if y0 <= yy <= y1 else 0
             best = min(best, g * g + d * d)
     return np.float32(np.sqrt(np.float64(best)))
 
 
 def palm_circle(
-    hand: np.ndarray, gap: np.ndarray, dist: np.ndarray, r: int, c: int, step: int
+    hand: np.ndarray, gap: np.ndarray, dist: np.ndarray, r: int, c: int, step: int, box: np.ndarray
 ) -> tuple[int, int, np.float32]:
     """The hill climb of ``segment._hill_climb`` from ``(r, c)`` on the exact distance transform.
 
@@ -356,21 +276,26 @@ def palm_circle(
         gap: (H, W) int64 scratch: per row, each pixel's distance to the nearest non-hand pixel of its
             row (the frame's outside included).
         dist: (H, W) float32 scratch: the distances evaluated (NaN: not yet).
-        r, c: the start pixel; step: half-size of the window.
+        r, c: the start pixel, of the hand; step: half-size of the window.
+        box: (4,) int64 ``y0, y1, x0, x1`` (inclusive) holding every hand pixel: ``gap`` is filled there,
+            ``dist`` around it.
 
     Returns:
         ``(row, col, distance)`` of the local maximum reached.
     """
     h, w = hand.shape
-    for y in range(h):
+    y0, y1, x0, x1 = box[0], box[1], box[2], box[3]
+    for y in range(y0, y1 + 1):
         run = 0
-        for x in range(w):
+        for x in range(x0, x1 + 1):
             run = run + 1 if hand[y, x] else 0
             gap[y, x] = run
         run = 0
-        for x in range(w - 1, -1, -1):
+        for x in range(x1, x0 - 1, -1):
             run = run + 1 if hand[y, x] else 0
             gap[y, x] = min(gap[y, x], run)
+    for y in range(max(y0 - step, 0), min(y1 + step, h - 1) + 1):  # the climb's windows
+        for x in range(max(x0 - step, 0), min(x1 + step, w - 1) + 1):
             dist[y, x] = np.nan
     for _ in range(h + w):
         r0, c0 = max(r - step, 0), max(c - step, 0)
@@ -380,14 +305,14 @@ def palm_circle(
         for y in range(r0, r1 + 1):
             for x in range(c0, c1 + 1):
                 if np.isnan(dist[y, x]):
-                    dist[y, x] = _edt(hand, gap, y, x)
+                    dist[y, x] = _edt(hand, gap, y, x, y0, y1)
                 if dist[y, x] > bv:
                     bv, br, bc = dist[y, x], y, x
         if np.isnan(dist[r, c]):
-            dist[r, c] = _edt(hand, gap, r, c)
+            dist[r, c] = _edt(hand, gap, r, c, y0, y1)
         if bv <= dist[r, c]:
             break
         r, c = br, bc
     if np.isnan(dist[r, c]):
-        dist[r, c] = _edt(hand, gap, r, c)
+        dist[r, c] = _edt(hand, gap, r, c, y0, y1)
     return r, c, dist[r, c]

@@ -69,8 +69,6 @@ def disparity_row(zr: np.ndarray, k_disp: np.float32, far_eff: np.float32, dst: 
 
 
 def quantise_row(
-    v: int,
-    h: int,
     zr: np.ndarray,
     dr: np.ndarray,
     up: np.ndarray,
@@ -89,13 +87,12 @@ def quantise_row(
     gu: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """Row ``v`` of ``h``: each pixel's reading after noise and quantisation (0 = no reading; negative:
-    seen beyond the incidence cut-off, for the window test to decide).
+    """A row's readings after noise and quantisation (0 = no reading; negative: seen beyond the incidence
+    cut-off, for the window test to decide).
 
     Args:
-        v, h: the row and the frame's height.
         zr, dr: (W,) float32 ideal depth (m) and disparity (steps) of the row; up, dn: the disparity of
-            the rows above and below (any row when there is none).
+            the rows above and below (a row of −inf above the first row, of +inf below the last).
         noise: (W,) float32 unit noise of the row, correlated over the window (:func:`noise_field`).
         cols: (W,) float32 column index in disparity steps; uc: (W,) ``u − cx``; vcv: ``v − cy`` (px);
             q2r: (W,) squared norm of the ray ``(x, y, 1)``.
@@ -135,8 +132,8 @@ def quantise_row(
     # cos²θ, σ of the added noise in disparity steps, the reading (no branches, so that it vectorises).
     for u in range(w):
         d = dr[u]
-        fwd = dn[u] - d if v + 1 < h else _INF
-        bwd = d - up[u] if v > 0 else _INF
+        fwd = dn[u] - d  # +inf at the frame's edges
+        bwd = d - up[u]
         gv = fwd if abs(fwd) <= abs(bwd) else bwd
         g = gu[u]
         t = d - g * uc[u] - gv * vcv
@@ -254,14 +251,14 @@ def quantise_frame(
     ``disp`` and ``out`` (H, W) float32 (see :func:`quantise_row` for the other arguments; ``vc``: (H,)
     ``v − cy``; ``q2``: (H, W))."""
     h = z.shape[0]
+    edge = np.full((2, z.shape[1]), _INF, np.float32)  # the rows beyond the frame's edges
+    edge[0] = -_INF
     for v in range(h):
         disparity_row(z[v], consts[2], far_eff, disp[v])
     for v in range(h):
-        up = disp[v - 1] if v > 0 else disp[v]
-        dn = disp[v + 1] if v + 1 < h else disp[v]
+        up = disp[v - 1] if v > 0 else edge[0]
+        dn = disp[v + 1] if v + 1 < h else edge[1]
         quantise_row(
-            v,
-            h,
             z[v],
             disp[v],
             up,
@@ -354,16 +351,16 @@ def frame_pipeline(
     nd = disp.shape[0]
     ns = sums.shape[0]
     sums[0] = 0.0
+    edge = np.full((2, z.shape[1]), _INF, np.float32)  # the rows beyond the frame's edges
+    edge[0] = -_INF
     disparity_row(z[0], consts[2], far_eff, disp[0])
     for t in range(h):
         if t + 1 < h:
             disparity_row(z[t + 1], consts[2], far_eff, disp[(t + 1) % nd])
         dr = disp[t % nd]
-        up = disp[(t - 1) % nd] if t > 0 else dr
-        dn = disp[(t + 1) % nd] if t + 1 < h else dr
+        up = disp[(t - 1) % nd] if t > 0 else edge[0]
+        dn = disp[(t + 1) % nd] if t + 1 < h else edge[1]
         quantise_row(
-            t,
-            h,
             z[t],
             dr,
             up,

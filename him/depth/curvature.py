@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import functools
 import logging
+from collections.abc import Callable
 from types import SimpleNamespace
 
 import cv2
@@ -57,7 +58,9 @@ MAX_N_BINS = 1000
 _CACHED_GRID_MAX = 128
 """Radius grids up to this half-size are cached (66 KB each at most); larger ones are rebuilt."""
 _TABLE_MAX_PX = 64
-"""Largest disc half-size summed by the compiled row tables (2 MB per 16 radii); larger: numpy."""
+"""Largest disc half-size summed by the compiled row tables (1 MB per 16 radii); larger: numpy."""
+_CACHED_TABLES = 16
+"""Row tables kept for the latest hand depths (at most 1 MB each, 0.2 MB for the paper's radii at 0.7 m)."""
 
 
 def metric_radius_px(radius_m: npt.ArrayLike, depth_m: float, fx: float) -> np.ndarray:
@@ -153,13 +156,20 @@ def _compiled_tables() -> SimpleNamespace | None:
     from him.depth import _disc_kernels as dk
 
     k = compile_kernels(
-        (dk.pairwise_sum32, dk.disc_tables, dk.row_transitions, dk.disc_sums_table, dk.disc_fractions)
+        (
+            dk.pairwise_sum32,
+            dk.disc_tables,
+            dk.row_transitions,
+            dk.edge_counts,
+            dk.disc_sums_table,
+            dk.disc_fractions,
+        )
     )
     if k is None:
         return None
     probe = np.array([0.3, 0.7, 3.3, 7.9, 12.9, 25.2, 47.6, 63.4])
     m = int(np.ceil(probe.max() + 0.5))
-    table = np.empty((2 * m + 1, 2 * m + 2, LANES), np.int64)
+    table = np.empty((m + 1, 2 * m + 2, LANES), np.int64)
     k.disc_tables(probe, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
     for u, r in enumerate(probe):
         f = _fixed_weights(float(r))
@@ -167,7 +177,7 @@ def _compiled_tables() -> SimpleNamespace | None:
         expect = np.zeros((2 * m + 1, 2 * m + 2), np.int64)
         np.cumsum(f, axis=1, out=expect[m - n : m + n + 1, m - n + 1 : m + n + 2])
         expect[m - n : m + n + 1, m + n + 2 :] = expect[m - n : m + n + 1, m + n + 1 : m + n + 2]
-        if not np.array_equal(table[:, :, u], expect):
+        if not np.array_equal(table[:, :, u], expect[m:]) or not np.array_equal(expect[m:], expect[m::-1]):
             log.debug("compiled disc kernels differ from numpy's at radius %g; using numpy", r)
             return None
     return k
@@ -178,11 +188,22 @@ def _table_kernels() -> SimpleNamespace | None:
     return None if resolve_backend(None) == "numpy" else _compiled_tables()
 
 
-def _tables(k: SimpleNamespace, radii: np.ndarray, m: int) -> np.ndarray:
-    """The row tables of :func:`him.depth._disc_kernels.disc_tables` for discs up to ``m`` px."""
-    table = np.empty((2 * m + 1, 2 * m + 2, -(-radii.size // LANES) * LANES), np.int64)
-    k.disc_tables(radii, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
-    return table
+def _tables(k: SimpleNamespace, radii: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """The row tables of :func:`him.depth._disc_kernels.disc_tables` for discs up to ``m`` px and the
+    running sums of their row totals (read-only, shared by the frames at the same hand depth)."""
+    return _cached_tables(k.disc_tables, np.ascontiguousarray(radii, np.float64).tobytes(), m)
+
+
+@functools.lru_cache(maxsize=_CACHED_TABLES)
+def _cached_tables(disc_tables: Callable[..., None], radii: bytes, m: int) -> tuple[np.ndarray, np.ndarray]:
+    r = np.frombuffer(radii, np.float64)
+    table = np.empty((m + 1, 2 * m + 2, -(-r.size // LANES) * LANES), np.int64)
+    disc_tables(r, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
+    totals = np.zeros((2 * m + 2, table.shape[2]), np.int64)
+    np.cumsum(table[np.abs(np.arange(-m, m + 1)), -1], axis=0, out=totals[1:])
+    table.flags.writeable = False
+    totals.flags.writeable = False
+    return table, totals
 
 
 def _disc_sums(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii: np.ndarray) -> np.ndarray:
@@ -195,12 +216,13 @@ def _disc_sums(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii: np.nd
     k = _table_kernels() if m <= _TABLE_MAX_PX else None
     if k is None:
         return _disc_sums_numpy(mask_u8, ys, xs, radii)
-    table = _tables(k, radii, m)
+    table, totals = _tables(k, radii, m)
     h, w = mask_u8.shape
     nxt = np.empty((h, w + 1), np.int32)
     k.row_transitions(mask_u8, nxt)
     out = np.empty((radii.size, ys.size), np.float32)
-    k.disc_sums_table(mask_u8, nxt, ys, xs, table, np.empty(LANES, np.int64), out)
+    below = np.full(ys.size, -1, np.int64)
+    k.disc_sums_table(mask_u8, nxt, ys, xs, below, table, totals, np.empty((2, LANES), np.int64), out)
     return out
 
 
@@ -263,34 +285,35 @@ def contour_disc_fractions(
     h, w = m.shape
     c0, r0 = max(int(pts[:, 0].min()) - margin, 0), max(int(pts[:, 1].min()) - margin, 0)
     c1, r1 = min(int(pts[:, 0].max()) + margin + 1, w), min(int(pts[:, 1].max()) + margin + 1, h)
-    sub_u8 = np.pad(m[r0:r1, c0:c1].astype(np.uint8), 1)
-    sub = sub_u8.astype(np.float32)
+    # Disc sums at the distinct corners, in the window padded so that every disc lies inside it
+    # (outside the frame counts as not-hand).
+    m_px = int(np.ceil(radii.max() + 0.5))
+    pad = m_px + 1
+    big = np.zeros((r1 - r0 + 2 + 2 * pad, c1 - c0 + 2 + 2 * pad), np.uint8)
+    sub_u8 = big[pad:-pad, pad:-pad]
+    sub_u8[1:-1, 1:-1] = m[r0:r1, c0:c1]
     c0, r0 = c0 - 1, r0 - 1
     u, v = pts[:, 0] - c0, pts[:, 1] - r0
-    smooth = cv2.GaussianBlur(sub, (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
+    smooth = cv2.GaussianBlur(sub_u8.astype(np.float32), (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
     gu = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
     gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
     norm = np.hypot(gu, gv)
     scale = np.divide(0.5, norm, out=np.zeros_like(norm), where=norm > 1e-6)
     # The mask gradient points into the hand, so the outward half-pixel step is against it.
     iu, iv, w00, w10, w01, w11 = _bilinear_weights(u - gu * scale, v - gv * scale)
-    # Disc sums at the distinct corners, in the window padded so that every disc lies inside it
-    # (outside the frame counts as not-hand).
-    pad = int(np.ceil(radii.max() + 0.5)) + 1
-    big = np.pad(sub_u8, pad)
     ww = big.shape[1]
-    m_px = int(np.ceil(radii.max() + 0.5))
     k = _table_kernels() if m_px <= _TABLE_MAX_PX else None
     if k is not None:
         # Rows or columns, whichever cross fewer edges of the mask (the sums are the same).
-        flip = np.count_nonzero(big[1:] != big[:-1]) < np.count_nonzero(big[:, 1:] != big[:, :-1])
+        along_rows, along_cols = k.edge_counts(big)
+        flip = along_cols < along_rows
         img = np.ascontiguousarray(big.T) if flip else big
         nxt = np.empty((img.shape[0], img.shape[1] + 1), np.int32)
         k.row_transitions(img, nxt)
         out = np.empty((radii.size, pts.shape[0]))
-        slot = np.full(big.size, -1, np.int64)
+        slot = np.full(big.size, -1, np.int32)
         weights = np.stack([w00, w10, w01, w11])
-        k.disc_fractions(img, nxt, iu + pad, iv + pad, weights, _tables(k, radii, m_px), slot, flip, out)
+        k.disc_fractions(img, nxt, iu + pad, iv + pad, weights, *_tables(k, radii, m_px), slot, flip, out)
         return out
     corners = np.stack([iv * ww + iu, iv * ww + iu + 1, (iv + 1) * ww + iu, (iv + 1) * ww + iu + 1])
     corners += pad * ww + pad
@@ -322,7 +345,7 @@ def curvature_features(fractions: npt.ArrayLike, n_bins: int = 11) -> np.ndarray
     out = np.zeros((f.shape[0], n_bins))
     if f.shape[1] == 0:
         return out
-    b = np.clip(np.ceil(f * n_bins).astype(np.int64), 1, n_bins) - 1
-    for u in range(f.shape[0]):
-        out[u] = np.bincount(b[u], minlength=n_bins)
+    b = np.clip(np.ceil(f * n_bins), 1, n_bins).astype(np.int64)
+    b += np.arange(-1, f.shape[0] * n_bins - 1, n_bins)[:, None]  # radius u counts in row u
+    out.ravel()[:] = np.bincount(b.ravel(), minlength=out.size)
     return out / f.shape[1]

@@ -194,8 +194,12 @@ def hand_contour(mask: npt.ArrayLike) -> np.ndarray:
         raise InvalidInputError(f"mask must be a 2-D (H, W) image, got shape {m.shape}")
     if m.dtype.kind not in "biuf":
         raise InvalidInputError(f"mask must be a bool or numeric image, got dtype {m.dtype}")
-    m = m != 0
-    padded = np.pad(m.astype(np.uint8), 1)
+    return _largest_contour(np.ascontiguousarray(m if m.dtype == bool else m != 0).view(np.uint8))
+
+
+def _largest_contour(mask_u8: np.ndarray) -> np.ndarray:
+    """:func:`hand_contour` of a 0/1 (H, W) uint8 mask."""
+    padded = cv2.copyMakeBorder(mask_u8, 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
     contours, _ = cv2.findContours(padded, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
         return np.zeros((0, 2), dtype=np.int64)
@@ -272,7 +276,7 @@ def kinect_features(
     zeros = np.zeros(p.n_features)
     if not seg.valid:
         return KinectFeatures(zeros, False, seg.reason, seg)
-    contour = hand_contour(seg.mask)
+    contour = _largest_contour(seg.mask.view(np.uint8))
     if contour.shape[0] < 8:
         reason = f"hand contour has {contour.shape[0]} points, fewer than 8"
         logger.debug("kinect features failed: %s", reason)

@@ -45,8 +45,8 @@ cache. :class:`KinectDepthSimulator` keeps its buffers between frames (one insta
 
 Backends: with numba installed the model runs compiled (:mod:`him.depth._kernels`): the noise field, then
 one pass down the frame that quantises each row and applies the correlation window to the row whose
-window is complete (rings of a few rows, in cache): ~4.5 ms per 640 × 480 frame and ~0.7 ms per
-208 × 208 crop on one loaded core of the development machine, against ~30 and ~3.6 ms for numpy. It has
+window is complete (rings of a few rows, in cache): ~4 ms of CPU per 640 × 480 frame and ~0.6 ms per
+208 × 208 crop on one loaded core of the development machine, against ~57 and ~4.4 ms for numpy. It has
 the same noise field and the same arithmetic on the same random bits; it differs from the numpy path
 only in the last float32 bit of arccos, so a reading rarely moves to the neighbouring disparity level
 (none did in the test scenes). ``backend="auto"`` (the default, or the environment variable

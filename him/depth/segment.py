@@ -251,7 +251,8 @@ def skin_mask(
     if m255 is None:
         m255 = skin_ycbcr(c, cr_range, cb_range, min_chroma).astype(np.uint8) * 255
     if k > 1 and m255.size:
-        return cv2.medianBlur(m255, k) > 127
+        fast = _fast.skin_median(m255, k)
+        return fast if fast is not None else cv2.medianBlur(m255, k) > 127
     return m255 > 0
 
 
@@ -288,15 +289,16 @@ def depth_mask(
     return valid & (z < np.float32(v + t)), v
 
 
-def _largest_component(mask_u8: np.ndarray) -> np.ndarray:
+def _largest_component(mask_u8: np.ndarray) -> tuple[np.ndarray, int]:
+    """The largest 8-connected component of ``mask_u8`` as (H, W) bool, and its area in pixels."""
     fast = _fast.largest_component(mask_u8)
     if fast is not None:
-        return fast[0]
+        return fast
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask_u8, connectivity=8)
     if n <= 1:
-        return np.zeros(mask_u8.shape, dtype=bool)
+        return np.zeros(mask_u8.shape, dtype=bool), 0
     best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
-    return labels == best
+    return labels == best, int(stats[best, cv2.CC_STAT_AREA])
 
 
 def _hill_climb(dist: np.ndarray, start: tuple[int, int], step: int = 2) -> tuple[int, int]:
@@ -365,16 +367,15 @@ def segment_hand(
         kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.smoothing_px, p.smoothing_px))
         m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_OPEN, kernel)
         m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_CLOSE, kernel)
-    hand = _largest_component(m_u8)
-    area = int(hand.sum())
+    hand, area = _largest_component(m_u8)
     if area < p.min_area_px:
         return _invalid(shape, f"hand mask has {area} pixels, fewer than min_area_px={p.min_area_px}", v_near)
-    read = hand & (z > 0)  # closing may add pixels without a reading
-    if not read.any():
-        return _invalid(shape, "hand mask has no pixel with a depth reading", v_near)
-    z_hand = _fast.median_depth(z, hand)
+    z_hand = _fast.median_depth(z, hand)  # of the pixels with a reading (closing may add others)
     if z_hand is None:
-        z_hand = float(np.median(z[read]))
+        read = hand & (z > 0)
+        z_hand = float(np.median(z[read])) if read.any() else -1.0
+    if z_hand < 0:
+        return _invalid(shape, "hand mask has no pixel with a depth reading", v_near)
     reason = hand_like_reason(
         hand,
         z,
@@ -388,7 +389,7 @@ def segment_hand(
     )
     if reason:
         return _invalid(shape, reason, v_near)
-    hand_u8 = hand.astype(np.uint8)
+    hand_u8 = hand.view(np.uint8)
     # At most the frame's size: a wider Gaussian is flat over the frame (and costs more).
     sigma_px = min(max(p.density_sigma_m * intrinsics.fx / z_hand, 0.5), float(max(shape)))
     fast = _fast.density_start(hand, hand_u8, sigma_px, p.template_threshold)

@@ -13,6 +13,7 @@ from him.depth import _segment_fast, curvature
 from him.depth.camera import KINECT_V1
 from him.depth.color import skin_ycbcr
 from him.depth.disparity import correlated_noise_int, noise_margin
+from him.depth.kinect_v1 import KinectV1Params
 from him.depth.noise import KinectDepthSimulator
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba is not installed")
@@ -80,17 +81,75 @@ def test_gaussian_density_matches_opencv(k, width: int) -> None:
         assert np.array_equal(_segment_fast._density(k, m, sigma, width - width % lanes, box), ref)
 
 
+def test_hand_only_density_is_the_full_density_on_the_hand(k) -> None:
+    lanes = _segment_fast._density_lanes(120)
+    if not lanes:
+        pytest.skip("OpenCV's Gaussian is not reproduced on this platform")
+    m = _blobs(np.random.default_rng(6), (90, 120), 5)
+    x, y, bw, bh = cv2.boundingRect(m)
+    box = (y, y + bh - 1, x, x + bw - 1)
+    full = _segment_fast._density(k, m, 7.3, 120 - 120 % lanes, box)
+    hand = _segment_fast._density(k, m, 7.3, 120 - 120 % lanes, box, True)
+    assert np.array_equal(hand[m > 0], full[m > 0])
+
+
+@pytest.mark.parametrize("size", [3, 5, 7, 11])
+def test_binary_median_matches_opencv(k, size: int) -> None:
+    rng = np.random.default_rng(size)
+    for shape in ((1, 9), (6, 1), (40, 57), (2 * size, 3)):
+        m = (rng.random(shape) < 0.5).astype(np.uint8) * 255
+        assert np.array_equal(_segment_fast.skin_median(m, size), cv2.medianBlur(m, size) > 127)
+
+
+def test_ring_counts_match_opencv_dilations(k) -> None:
+    rng = np.random.default_rng(8)
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+    for i in range(8):
+        hand = _blobs(rng, (45, 60), 2) > 0
+        if i % 2:
+            hand[:, :4] = True  # the mask meets the frame's edge
+        z = np.where(rng.random(hand.shape) < 0.1, 0, rng.uniform(0.5, 0.8, hand.shape)).astype(np.float32)
+        skin = rng.random(hand.shape) < 0.7 if i % 3 else None
+        ring = cv2.dilate(hand.astype(np.uint8), kernel).astype(bool) & ~hand
+        near = cv2.dilate(np.where(hand, z, 0).astype(np.float32), kernel)[ring]
+        bg = (z[ring] == 0) | (z[ring] >= near + np.float32(0.03))
+        if skin is not None:
+            bg |= ~skin[ring]
+        assert _segment_fast.ring_counts(hand, z, skin, kernel, 0.03) == (int(ring.sum()), int(bg.sum()))
+
+
+def test_contour_disc_fractions_compiled_equal_numpy(monkeypatch: pytest.MonkeyPatch) -> None:
+    from him.depth.features import hand_contour
+
+    rng = np.random.default_rng(7)
+    for i in range(6):
+        m = _blobs(rng, (70, 90), 4) > 0
+        m[:, : 3 * i] = True  # some masks leave the frame
+        contour = hand_contour(m)
+        radii = np.sort(rng.uniform(0.6, 20.0, 15))
+        monkeypatch.setenv("HIM_DEPTH_BACKEND", "auto")
+        fast = curvature.contour_disc_fractions(m, contour, radii)
+        monkeypatch.setenv("HIM_DEPTH_BACKEND", "numpy")
+        assert np.array_equal(fast, curvature.contour_disc_fractions(m, contour, radii))
+
+
 def test_palm_climb_reads_the_exact_distance_transform(k) -> None:
     rng = np.random.default_rng(4)
     for _ in range(10):
         m = _blobs(rng, (50, 70), 3)
         exact = np.sqrt(np.rint(ndimage.distance_transform_edt(np.pad(m, 1)) ** 2))[1:-1, 1:-1]
         dist = np.empty(m.shape, np.float32)
-        r, c, d = k.palm_circle(m, np.empty(m.shape, np.int64), dist, 25, 35, 2)
+        box = np.array((0, m.shape[0] - 1, 0, m.shape[1] - 1), np.int64)
+        r, c, d = k.palm_circle(m, np.empty(m.shape, np.int64), dist, 25, 35, 2, box)
         seen = ~np.isnan(dist)
         assert np.array_equal(dist[seen], exact[seen].astype(np.float32)) and d == np.float32(exact[r, c])
         win = exact[max(r - 2, 0) : r + 3, max(c - 2, 0) : c + 3]
         assert d == np.float32(win.max())  # a local maximum of its window
+        if m[25, 35]:  # the same climb where only the hand's bounding box is filled
+            x, y, bw, bh = cv2.boundingRect(m)
+            tight = np.array((y, y + bh - 1, x, x + bw - 1), np.int64)
+            gap = np.full(m.shape, -7, np.int64)
+            assert k.palm_circle(m, gap, np.empty(m.shape, np.float32), 25, 35, 2, tight) == (r, c, d)
 
 
 @pytest.mark.parametrize("n_radii", [3, 15, 20])
@@ -105,13 +164,17 @@ def test_disc_sums_compiled_equal_numpy(n_radii: int) -> None:
     assert np.array_equal(flipped, fast)  # symmetric discs, exact sums
 
 
-def test_compiled_noise_field_is_the_integer_field() -> None:
-    sim = KinectDepthSimulator(KINECT_V1.cropped((100, 100), (37, 61)), backend="numba")
+@pytest.mark.parametrize(
+    ("k", "shape"), [(9, (37, 61)), (3, (2, 2)), (15, (20, 3)), (17, (9, 40)), (31, (33, 35))]
+)
+def test_compiled_noise_field_is_the_integer_field(k: int, shape: tuple[int, int]) -> None:
+    params = KinectV1Params(window_px=k)
+    sim = KinectDepthSimulator(KINECT_V1.cropped((100, 100), shape), params, backend="numba")
     f = sim._fast
     rng = np.random.default_rng(5)
     bits = rng.bit_generator.random_raw((sim._n_bits + 3) // 4).view(np.uint16)
-    f._k.noise_field(f._gauss, bits, 9, f._scales, f._whites, f._tents, f._work, f._field)
-    white = np.take(f._gauss, bits[: sim._n_white]).reshape(
-        37 + 2 * noise_margin(9), 61 + 2 * noise_margin(9)
-    )
-    assert np.array_equal(f._field, correlated_noise_int(white, 9, np.empty((37, 61), np.float32)))
+    bits[:7] = np.array([0, 65535, 0, 65535, 0, 0, 65535], np.uint16)  # the table's extremes
+    f._k.noise_field(f._gauss, bits, k, f._scales, f._whites, f._tents, f._work, f._field)
+    e = noise_margin(k)
+    white = np.take(f._gauss, bits[: sim._n_white]).reshape(shape[0] + 2 * e, shape[1] + 2 * e)
+    assert np.array_equal(f._field, correlated_noise_int(white, k, np.empty(shape, np.float32)))

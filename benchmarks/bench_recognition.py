@@ -11,23 +11,30 @@
    (10 subjects × 100 trials with 5 s rest, 16 channels at 4 kHz, 2 colour + depth crops per trial):
    read from ``--dataset`` (default ``/tmp/paper``), and generated there once by the simulator when it
    is absent (about 8 minutes on two cores; later runs reuse it; ``--quick`` uses its first subject,
-   or generates one subject into ``<dataset>_quick``). Each stage is timed as
-   ``him experiment`` times it: the segmentation of every recording (:func:`segment_recording`), the
-   sEMG features of every trial (:func:`emg_trial_features`), the Kinect features of every trial in
-   blocks of 50 (:func:`kinect_trial_features`) and the ADAG prediction of the hybrid features; beside
-   each sEMG stage its memory floor, one ``np.abs(x).sum()`` pass over its input as stored (the int16
-   recording; the float32 trials, and the int16 samples they were cut from), measured in the same run
-   and interleaved with it (best of three each), printed as a ratio. Targets: the whole workload
-   ≤ 4 s, each sEMG stage ≤ 3× its floor, Kinect features ≤ 1 ms per crop. The paper's 19.6 s were
-   MATLAB on an i7-4790, another machine.
+   or generates one subject into ``<dataset>_quick``). Each stage is timed twice in the same run, serial
+   (``n_jobs=1``) and on ``--n-jobs`` threads (default every core, as ``him experiment``), with the
+   functions ``him experiment`` calls: the segmentation of every recording (:func:`segment_recording`;
+   on threads, the recordings side by side), the sEMG features of every trial
+   (:func:`emg_trial_features`), the Kinect features of every trial (:func:`kinect_trial_features`, blocks
+   of 50 trials) and the ADAG prediction of the hybrid features; the threaded results are checked equal
+   to the serial ones, bit for bit. Beside each sEMG stage its memory floor, one ``np.abs(x).sum()`` pass
+   over its input as stored (the int16 recording; the float32 trials, and the int16 samples they were
+   cut from), measured in the same run and interleaved with it (best of three each), printed as a
+   ratio. Then ``him experiment``'s reading (:func:`read_trials`: read, segment and cut every recording,
+   serial and on threads, where each recording is segmented while the next is read), with the
+   wall-clock time during which a recording was being segmented: the segmentation figure
+   ``him experiment`` reports, and the one in the threaded total. Targets: the whole workload ≤ 4 s,
+   each sEMG stage ≤ 3× its floor, Kinect features ≤ 1 ms per crop. The paper's 19.6 s were MATLAB on an
+   i7-4790, another machine.
 
-Run: ``python benchmarks/bench_recognition.py [--dataset DIR]`` (``--quick``: one participant, one
-subject of the workload).
+Run: ``python benchmarks/bench_recognition.py [--dataset DIR] [--n-jobs N]`` (``--quick``: one
+participant, one subject of the workload).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
@@ -45,8 +52,9 @@ from him.recognition.features import (
     trials_from_recording,
     window_matrix,
 )
+from him.recognition.parallel import busy_seconds, n_workers, thread_map
 from him.recognition.recognizer import Recognizer
-from him.recognition.trials import segment_recording
+from him.recognition.trials import read_trials, segment_recording
 
 MYO = Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "real" / "myo_readings_wrist"
 PARTICIPANTS = ("12345", "45612", "21547", "78945", "54321")
@@ -139,13 +147,24 @@ def _floor(arrays: list[np.ndarray]) -> float:
     return float(sum(np.abs(a).sum() for a in arrays))
 
 
-def paper_workload(dataset: Path, subjects: int | None = None) -> dict[str, float]:
-    """Seconds of each stage of the experiment's workload and of the memory floors beside them."""
+def _interleaved(fns: dict[str, object], repeats: int = 3) -> dict[str, tuple[float, object]]:
+    """Best time of each of ``fns`` over ``repeats`` rounds that call them in turn, s, and its result."""
+    best = {k: (np.inf, None) for k in fns}
+    for _ in range(repeats):
+        for k, fn in fns.items():
+            t0 = time.perf_counter()
+            out = fn()
+            best[k] = (min(best[k][0], time.perf_counter() - t0), out)
+    return best
+
+
+def paper_workload(dataset: Path, subjects: int | None = None, n_jobs: int | None = None) -> dict[str, float]:
+    """Seconds of each stage of the experiment's workload, serial and on ``n_jobs`` threads, and of the
+    memory floors beside the sEMG stages."""
     ds = open_dataset(dataset)
     n = len(ds) if subjects is None else min(subjects, len(ds))
-    t = dict.fromkeys(("segmentation", "segmentation_floor", "emg", "emg_floor32", "emg_floor16"), 0.0)
-    t.update(kinect=0.0, prediction=0.0, crops=0.0, trials=0.0)
-    trials, labels, cut = [], [], []
+    t = dict.fromkeys(("segmentation", "segmentation_floor"), 0.0)
+    recs, trials, labels, cut = [], [], [], []
     for i in range(n):
         rec = ds.read(i, load_frames=True)
         t["segmentation"] += _best(lambda rec=rec: segment_recording(rec))[0]
@@ -154,23 +173,69 @@ def paper_workload(dataset: Path, subjects: int | None = None) -> dict[str, floa
         trials += ts.trials
         labels += ts.labels.tolist()
         cut += [rec.emg[a:b] for a, b in zip(rec.trials["start"], rec.trials["stop"], strict=True)]
+        recs.append(dataclasses.replace(rec, depth=None, rgb=None))  # the sEMG stays: the cuts view it
         print(
             f"  subject {rec.subject_id}: {rec.n_samples} samples x {rec.n_channels} ch, "
             f"{len(ts.trials)} trials"
         )
-    emg_s, F_emg = _best(lambda: emg_trial_features(trials))
-    t["emg"] = emg_s
-    t["emg_floor32"] = _best(lambda: _floor([x.emg_uV for x in trials]))[0]
-    t["emg_floor16"] = _best(lambda: _floor(cut))[0]
-    t0 = time.perf_counter()
-    F_kin = np.vstack([kinect_trial_features(trials[i : i + 50]) for i in range(0, len(trials), 50)])
-    t["kinect"] = time.perf_counter() - t0
+    serial = [segment_recording(r) for r in recs]
+    par, _ = _best(lambda: thread_map(segment_recording, recs, n_jobs))
+    t["segmentation_par"] = par
+    t["segmentation_same"] = float(thread_map(segment_recording, recs, n_jobs) == serial)
+    r = _interleaved(
+        {
+            "emg": lambda: emg_trial_features(trials),
+            "emg_par": lambda: emg_trial_features(trials, n_jobs=n_jobs),
+            "emg_floor32": lambda: _floor([x.emg_uV for x in trials]),
+            "emg_floor16": lambda: _floor(cut),
+        }
+    )
+    t.update({k: v[0] for k, v in r.items()})
+    F_emg = r["emg"][1]
+    t["emg_same"] = float(F_emg.tobytes() == r["emg_par"][1].tobytes())
+    kinect_trial_features(trials[:4])  # kernels compiled (or loaded from their cache) before timing
+    r = _interleaved(
+        {
+            "kinect": lambda: kinect_trial_features(trials, n_jobs=1, progress=True),
+            "kinect_par": lambda: kinect_trial_features(trials, n_jobs=n_jobs, progress=True),
+        },
+        repeats=1,
+    )
+    t.update({k: v[0] for k, v in r.items()})
+    F_kin = r["kinect"][1]
+    t["kinect_same"] = float(F_kin.tobytes() == r["kinect_par"][1].tobytes())
     t["crops"] = float(sum(x.n_frames for x in trials))
     t["trials"] = float(len(trials))
     X = StandardScaler().fit_transform(np.hstack([F_emg, F_kin]))
     model = ADAGClassifier().fit(X, np.array(labels))
     t["prediction"] = _best(lambda: model.predict(X))[0]
+    recs.clear()  # the recordings and their cuts are no longer needed
+    cut.clear()
+    # him experiment's reading (its _load): read, segment (timed) and cut every recording
+    sub = _Subset(ds, n)
+    for key, jobs in (("load", 1), ("load_par", n_jobs)):
+        t0 = time.perf_counter()
+        out = read_trials(sub, segment=True, n_jobs=jobs, progress=True)
+        t[key] = time.perf_counter() - t0
+        t[key + "_seg"] = busy_seconds(x.segmentation for x in out)
     return t
+
+
+class _Subset:
+    """The first ``n`` recordings of a data set, read as the data set reads them."""
+
+    def __init__(self, ds, n: int) -> None:
+        self.ds, self.n = ds, n
+
+    def __len__(self) -> int:
+        return self.n
+
+    def read(self, i: int, *, load_frames: bool = True):
+        return self.ds.read(i, load_frames=load_frames)
+
+
+def _row(name: str, serial: float, par: float, note: str = "") -> None:
+    print(f"  {name:<16} {serial:7.3f} s  {par:7.3f} s  {serial / par:5.2f} x{note}")
 
 
 def main() -> None:
@@ -181,6 +246,12 @@ def main() -> None:
         type=Path,
         default=Path("/tmp/paper"),
         help="the paper preset's data set (generated there once if absent; default /tmp/paper)",
+    )
+    parser.add_argument(
+        "--n-jobs",
+        type=int,
+        default=None,
+        help="threads of the parallel path, as him experiment's --n-jobs (default: every core)",
     )
     args = parser.parse_args()
 
@@ -204,28 +275,50 @@ def main() -> None:
     med = window_latency(300 if args.quick else 2000)
     print(f"\npredict_window, 16 ch x 200 ms at 4 kHz, ADAG 10 classes: median {1e3 * med:.3f} ms (<= 1 ms)")
 
-    print(f"\npaper workload ({args.dataset}):")
-    t = paper_workload(_dataset(args.dataset, args.quick), 1 if args.quick else None)
+    jobs = n_workers(args.n_jobs)
+    print(f"\npaper workload ({args.dataset}), serial and on {jobs} threads (n_jobs={args.n_jobs}):")
+    t = paper_workload(_dataset(args.dataset, args.quick), 1 if args.quick else None, args.n_jobs)
+    same = all(t[k] == 1.0 for k in ("segmentation_same", "emg_same", "kinect_same"))
+    print(
+        f"  {int(t['trials'])} trials, {int(t['crops'])} colour + depth crops; threaded results identical "
+        f"to the serial ones: {'yes' if same else 'NO'}"
+    )
+    print(f"  {'stage':<16} {'serial':>9}  {f'{jobs} threads':>9}  {'speed-up':>7}")
+    seg_floor, f32, f16 = t["segmentation_floor"], t["emg_floor32"], t["emg_floor16"]
+    _row(
+        "segmentation",
+        t["segmentation"],
+        t["segmentation_par"],
+        f"   floor {seg_floor:.3f} s (np.abs(emg).sum() of the int16 recordings): "
+        f"{t['segmentation'] / seg_floor:.2f} x / {t['segmentation_par'] / seg_floor:.2f} x (target <= 3 x)",
+    )
+    _row(
+        "sEMG features",
+        t["emg"],
+        t["emg_par"],
+        f"   floor {f32:.3f} s (float32 trials as stored): {t['emg'] / f32:.2f} x / "
+        f"{t['emg_par'] / f32:.2f} x (target <= 3 x); the int16 samples they were cut from "
+        f"{f16:.3f} s: {t['emg'] / f16:.2f} x / {t['emg_par'] / f16:.2f} x",
+    )
+    per = 1e3 / max(t["crops"], 1)
+    _row(
+        "Kinect features",
+        t["kinect"],
+        t["kinect_par"],
+        f"   {per * t['kinect']:.2f} / {per * t['kinect_par']:.2f} ms per crop (target <= 1 ms serial)",
+    )
+    print(f"  {'ADAG prediction':<16} {t['prediction']:7.3f} s")
+    print(
+        f"  him experiment's reading (read, segment, cut every recording): {t['load']:.2f} s serial, "
+        f"{t['load_par']:.2f} s on {jobs} threads (segmentation overlapped with the next read); "
+        f"segmentation wall-clock {t['load_seg']:.3f} s / {t['load_par_seg']:.3f} s"
+    )
     total = t["segmentation"] + t["emg"] + t["kinect"] + t["prediction"]
-    seg_r, emg_r = t["segmentation"] / t["segmentation_floor"], t["emg"] / t["emg_floor32"]
-    print(f"  {int(t['trials'])} trials, {int(t['crops'])} colour + depth crops")
+    total_par = t["load_par_seg"] + t["emg_par"] + t["kinect_par"] + t["prediction"]
     print(
-        f"  segmentation     {t['segmentation']:7.3f} s   floor {t['segmentation_floor']:.3f} s "
-        f"(np.abs(emg).sum() of the int16 recordings): {seg_r:.2f} x (target <= 3 x)"
-    )
-    print(
-        f"  sEMG features    {t['emg']:7.3f} s   floor {t['emg_floor32']:.3f} s (float32 trials as stored): "
-        f"{emg_r:.2f} x (target <= 3 x); {t['emg'] / t['emg_floor16']:.2f} x the int16 samples they were "
-        f"cut from ({t['emg_floor16']:.3f} s)"
-    )
-    print(
-        f"  Kinect features  {t['kinect']:7.3f} s   {1e3 * t['kinect'] / max(t['crops'], 1):.2f} ms per crop "
-        "(target <= 1 ms)"
-    )
-    print(f"  ADAG prediction  {t['prediction']:7.3f} s")
-    print(
-        f"  {'total':<16} {total:7.3f} s   (target <= 4 s; paper: 19.6 s for 1000 trials, MATLAB 2018b on "
-        "an i7-4790, another machine)"
+        f"  {'total':<16} {total:7.3f} s  {total_par:7.3f} s  {total / total_par:5.2f} x   (threads: as him "
+        "experiment times it, its segmentation overlapped with reading; target <= 4 s; paper: 19.6 s for "
+        "1000 trials, MATLAB 2018b on an i7-4790, another machine)"
     )
 
 

@@ -41,6 +41,7 @@ from him.data import open_dataset
 from him.emg.feature_sets import FEATURE_SETS
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError
+from him.evaluation.adaptation import ADAPT_MODES, calibration_reps
 from him.evaluation.experiment import ExperimentConfig, run_experiment
 from him.evaluation.report import check_report_target, paper_accuracy, write_report
 from him.evaluation.results import DEFAULT_PROTOCOLS, PAPER_SPLITS, PROTOCOLS, SESSION_PAIRS, ExperimentResult
@@ -243,6 +244,10 @@ def _experiment_header(result: ExperimentResult) -> list[str]:
     else:
         mode = "trial mode (one decision per trial)"
     pairs = f", cross-session pairs: {c.session_pairs}" if "cross-session" in c.protocols else ""
+    k = calibration_reps(c.adapt, c.calibration_reps)
+    if c.adapt != "none" or k:
+        pairs += f", adaptation: {c.adapt}"
+        pairs += f" ({k} calibration repetition(s) per motion, not tested)" if k else " (every test window)"
     names = ", ".join(result.label_names)
     return [
         f"protocols: {', '.join(c.protocols)}{pairs}; {mode}",
@@ -269,6 +274,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         classifiers=args.classifiers,
         n_splits=args.folds,
         session_pairs=args.session_pairs,
+        adapt=args.adapt,
+        calibration_reps=args.calibration_reps,
         mode=args.mode,
         window_s=args.window_s,
         step_s=args.step_s,
@@ -350,6 +357,15 @@ folds, with a note (the mini preset has 2 repetitions: 2 folds, each
 holding out one trial of every motion). With --folds K, a data set with
 fewer than K repetitions of a motion is refused.
 
+Cross-session adaptation (--adapt, the same for every classifier): 'rescale'
+standardises each test session with the mean and SD of its own unlabelled
+windows (all of them, or with --calibration-reps K those of its first K
+repetitions of each motion); 'recalibrate' labels the first K repetitions
+of each motion of a test session (K = 1 by default) and adds them to the
+training set, one model per test session; 'rescale+recalibrate' does both.
+Calibration repetitions are never tested, so runs with the same K (e.g.
+--adapt none --calibration-reps 1) score the same test windows.
+
 Modes: 'trial' (the paper's) decides once per trial; 'window' once per
 sliding window (--window-s, --step-s) of each test trial, after a causal
 majority vote over the last --vote windows of the same trial (1: none).
@@ -364,7 +380,9 @@ examples:
   him experiment paper --out report --protocols loso --modalities semg
   him experiment myo --out report --protocol cross-session --modalities semg \\
       --mode window --window-s 0.2 --step-s 0.05 --vote 5 \\
-      --classifiers adag,ovo,lda,knn"""
+      --classifiers adag,ovo,lda,knn
+  him experiment myo --out report --protocol cross-session --modalities semg \\
+      --mode window --features logvar --adapt recalibrate"""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -459,6 +477,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         "or every ordered pair (all)",
     )
     p.add_argument(
+        "--adapt",
+        choices=ADAPT_MODES,
+        default="none",
+        help="cross-session, for every classifier: none (default); rescale: standardise the test session "
+        "on its own unlabelled windows; recalibrate: add its labelled calibration trials to the training "
+        "set; rescale+recalibrate: both",
+    )
+    p.add_argument(
+        "--calibration-reps",
+        type=_count,
+        default=None,
+        metavar="K",
+        help="cross-session: the first K repetitions of each motion of a test session are its calibration "
+        "trials, not tested (default 1 with recalibrate, else 0: rescale then uses every window)",
+    )
+    p.add_argument(
         "--mode", default="trial", help="one decision per trial or per window: trial (default), window"
     )
     p.add_argument(
@@ -500,7 +534,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=_n_jobs,
         default=None,
         metavar="N",
-        help="parallel workers over folds: >= 1, or -1 for every core (default 1)",
+        help="parallel workers over folds: >= 1, or -1 for every core (default 1); reading and features "
+        "run on N threads (default every core; 1: serial)",
     )
     p.add_argument(
         "--n-orders", type=_count, default=200, help="random node orders, DAG vs ADAG (0: skip; default 200)"

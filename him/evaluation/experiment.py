@@ -11,7 +11,9 @@ vote over the last ``vote`` windows of the same trial (:mod:`him.evaluation.wind
 than the shortest trial is refused, naming that trial.
 
 Per fold and modality (``hybrid``, ``semg``, ``kinect``) the features of the training trials (windows)
-are standardised and each classifier is fitted. OvO, DAG and ADAG share **one** RBF SVC fit per fold:
+are standardised and each classifier is fitted; cross-session, ``adapt`` may re-standardise the test
+session on its own windows or recalibrate on its first repetitions, for every classifier alike
+(:mod:`him.evaluation.adaptation`). OvO, DAG and ADAG share **one** RBF SVC fit per fold:
 OvO is its own ``predict`` (libsvm voting), DAG and ADAG evaluate their graphs on its pairwise decision
 values (:meth:`~him.classify.ADAGClassifier.from_svc`); the training time of that SVC is charged to each
 of the three. OvR, KNN (k = 5), FCM (the paper's, unsupervised), ``fcm_seeded`` (one cluster per class,
@@ -30,7 +32,9 @@ every ``search_stride``-th window of each training trial (default: non-overlappi
 off by default because it multiplies the run time by about a hundred.
 
 Features do not depend on the training data (only the scaler does), so every trial's (window's) sEMG
-and Kinect features are computed once, timed, and sliced per fold. Node-order sensitivity (DAG vs ADAG
+and Kinect features are computed once, timed, and sliced per fold. Reading, segmentation and features
+run on ``n_jobs`` threads (every core by default; :mod:`him.recognition.parallel`), with the serial
+results. Node-order sensitivity (DAG vs ADAG
 over ``n_orders`` random node orders, :func:`him.classify.order_sensitivity`) is measured on the hybrid
 (else the first) modality's shared SVC of every fold, per window without the vote in window mode; the
 accuracies of one order are pooled over folds.
@@ -50,12 +54,12 @@ from typing import Any
 
 import numpy as np
 from joblib import Parallel, delayed
-from sklearn.preprocessing import StandardScaler
 from tqdm.auto import tqdm
 
 from him.classify import ADAGClassifier, DAGClassifier, grid_search, make_ovo, order_sensitivity
 from him.data import Dataset, Recording, open_dataset
 from him.errors import InvalidInputError
+from him.evaluation.adaptation import adapted_matrices
 from him.evaluation.protocols import (
     Fold,
     check_grid_search,
@@ -76,11 +80,11 @@ from him.recognition.features import (
     TrialData,
     emg_trial_features,
     kinect_trial_features,
-    trials_from_recording,
     window_matrix,
 )
+from him.recognition.parallel import busy_seconds
 from him.recognition.recognizer import classifier_for
-from him.recognition.trials import segment_recording
+from him.recognition.trials import read_trials
 
 __all__ = [
     "PROTOCOLS",
@@ -118,28 +122,22 @@ class _Recordings:
 
 
 def _load(dataset: Dataset, cfg: ExperimentConfig) -> tuple[list[TrialData], TrialTable, float]:
-    trials: list[TrialData] = []
-    subj, motion, rep, session, names = [], [], [], [], None
-    seg_s = 0.0
+    """Every recording's trials (read, segmented and cut on ``cfg.n_jobs`` threads, in order), their
+    table, and the wall-clock time during which a recording was being segmented, s."""
     need_frames = any(m != "semg" for m in cfg.modalities)
-    # progress bars as context managers: closed (their line cleared) on an error or Ctrl-C too
-    with tqdm(range(len(dataset)), desc="reading recordings", unit="rec", leave=False) as bar:
-        for i in bar:
-            rec = dataset.read(i, load_frames=need_frames)
-            t0 = time.perf_counter()
-            segments = segment_recording(rec)  # timed as the paper's workload, whichever the source
-            seg_s += time.perf_counter() - t0
-            kw = {"segments": segments} if cfg.source == "segmentation" else {}
-            ts = trials_from_recording(rec, source=cfg.source, **kw)
-            trials += ts.trials
-            subj += [rec.subject_id] * len(ts.trials)
-            motion += ts.labels.tolist()
-            rep += ts.repetitions.tolist()
-            session += [int(rec.attrs.get("session", 1))] * len(ts.trials)
-            names = names or rec.attrs.get("class_names")
+    # segmented whichever the source: timed as the paper's workload
+    recs = read_trials(
+        dataset, source=cfg.source, segment=True, load_frames=need_frames, n_jobs=cfg.n_jobs, progress=True
+    )
+    trials: list[TrialData] = [t for r in recs for t in r.trials.trials]
+    subj = [r.subject_id for r in recs for _ in r.trials.trials]
+    session = [int(r.attrs.get("session", 1)) for r in recs for _ in r.trials.trials]
+    motion = [m for r in recs for m in r.trials.labels.tolist()]
+    rep = [k for r in recs for k in r.trials.repetitions.tolist()]
+    names = next((r.attrs["class_names"] for r in recs if r.attrs.get("class_names")), None)
     table = TrialTable(np.asarray(subj, np.int64), np.asarray(motion, np.int64), np.asarray(rep, np.int64))
     table = table._replace(session=np.asarray(session, np.int64), class_names=tuple(names) if names else None)
-    return trials, table, seg_s
+    return trials, table, busy_seconds(r.segmentation for r in recs if r.segmentation is not None)
 
 
 def _describe(table: TrialTable, i: int) -> str:
@@ -155,8 +153,9 @@ def _features(
     trials: list[TrialData], cfg: ExperimentConfig
 ) -> tuple[dict[str, np.ndarray], np.ndarray | None, float, float]:
     """Features per modality (one row per trial, or per window), the trial of each window (None in
-    trial mode), and the sEMG and Kinect feature times in s."""
-    kw = {"zc_eps_uV": cfg.zc_eps_uV, "ssc_eps_uV": cfg.ssc_eps_uV}
+    trial mode), and the sEMG and Kinect feature times in s (wall-clock, blocks of trials on
+    ``cfg.n_jobs`` threads)."""
+    kw = {"zc_eps_uV": cfg.zc_eps_uV, "ssc_eps_uV": cfg.ssc_eps_uV, "n_jobs": cfg.n_jobs}
     windowed = cfg.mode == "window"
     t0 = time.perf_counter()
     if windowed:
@@ -167,21 +166,12 @@ def _features(
     kin, kin_s = None, 0.0
     if any(m != "semg" for m in cfg.modalities):
         t0 = time.perf_counter()
-        with tqdm(range(0, len(trials), 50), desc="kinect features", unit="×50 trials", leave=False) as bar:
-            if windowed:
-                blocks = [
-                    window_matrix(
-                        trials[i : i + 50],
-                        cfg.window_s,
-                        cfg.step_s,
-                        modality="kinect",
-                        kinect_params=cfg.kinect_params,
-                    )[0]
-                    for i in bar
-                ]
-            else:
-                blocks = [kinect_trial_features(trials[i : i + 50], cfg.kinect_params) for i in bar]
-            kin = np.vstack(blocks)
+        kin_kw = {"n_jobs": cfg.n_jobs, "progress": True}
+        if windowed:
+            kin_kw.update(modality="kinect", kinect_params=cfg.kinect_params)
+            kin, _ = window_matrix(trials, cfg.window_s, cfg.step_s, **kin_kw)
+        else:
+            kin = kinect_trial_features(trials, cfg.kinect_params, **kin_kw)
         kin_s = time.perf_counter() - t0
     features = {"semg": emg}
     if kin is not None:
@@ -222,9 +212,7 @@ def _run_fold(
     orders = []
     order_modality = "hybrid" if "hybrid" in cfg.modalities else cfg.modalities[0]
     for modality in cfg.modalities:
-        scaler = StandardScaler().fit(features[modality][tr])
-        Xtr = scaler.transform(features[modality][tr])
-        Xtes = [scaler.transform(features[modality][te]) for te in tests]
+        Xtr, Xtes = adapted_matrices(features[modality], lambda t: _rows(owner, t), folds, cfg.adapt)
         C, gamma = cfg.C, cfg.gamma
         if cfg.grid_search and any(c in _SVM for c in cfg.classifiers):
             k = int(np.unique(motion[folds[0].train], return_counts=True)[1].min())  # training trials

@@ -9,7 +9,10 @@
   ``session_pairs="first"`` trains on the subject's first (lowest-numbered) session and tests on each
   later one, one fold per later session (the usual design: a model calibrated once, used on later
   days); ``"all"`` takes every ordered pair (a, b), a ≠ b. Subjects with a single session take no part;
-  a data set where no subject has two is refused, naming the sessions found per subject.
+  a data set where no subject has two is refused, naming the sessions found per subject. With a
+  session adaptation or calibration trials (``adapt``, ``calibration_reps``) each fold also holds its
+  test session's calibration trials, left out of its test
+  (:func:`~him.evaluation.adaptation.calibration_folds`).
 
 A fold holds trial indices; in window mode every window follows its trial, so no fold splits a trial.
 """
@@ -23,6 +26,7 @@ import numpy as np
 from sklearn.model_selection import StratifiedKFold
 
 from him.errors import InvalidInputError
+from him.evaluation.adaptation import calibration_folds, calibration_reps
 from him.evaluation.records import TrialTable
 from him.evaluation.results import PAPER_SPLITS, ExperimentConfig
 
@@ -32,8 +36,9 @@ logger = logging.getLogger(__name__)
 
 
 class Fold(NamedTuple):
-    """One fold: its number, the test subject, (n,) int trial indices to train and test on, and the
-    sessions trained and tested on (cross-session; -1 for "several")."""
+    """One fold: its number, the test subject, (n,) int trial indices to train and test on, the
+    sessions trained and tested on (cross-session; -1 for "several"), and the test session's
+    calibration trials of a session adaptation (:mod:`him.evaluation.adaptation`; None without)."""
 
     index: int
     subject: int
@@ -41,6 +46,7 @@ class Fold(NamedTuple):
     test: np.ndarray
     train_session: int = -1
     test_session: int = -1
+    calibration: np.ndarray | None = None
 
 
 def _rarest(table: TrialTable) -> tuple[int, int, int]:
@@ -184,7 +190,8 @@ def protocol_folds(table: TrialTable, cfg: ExperimentConfig, protocol: str) -> l
 
     Raises:
         InvalidInputError: ``loso`` with one subject; ``within`` with too few trials per motion
-            (:func:`within_splits`); ``cross-session`` without a subject of two sessions.
+            (:func:`within_splits`); ``cross-session`` without a subject of two sessions, or with a
+            test session of too few repetitions for its calibration trials.
     """
     subjects = np.unique(table.subject)
     if protocol == "loso":
@@ -197,7 +204,10 @@ def protocol_folds(table: TrialTable, cfg: ExperimentConfig, protocol: str) -> l
             for f, s in enumerate(subjects)
         ]
     if protocol == "cross-session":
-        return _cross_session(table, cfg.session_pairs)
+        folds = _cross_session(table, cfg.session_pairs)
+        if cfg.adapt == "none" and not calibration_reps(cfg.adapt, cfg.calibration_reps):
+            return folds
+        return calibration_folds(folds, table, cfg.adapt, cfg.calibration_reps)
     n_splits = within_splits(table, cfg.n_splits)
     out = []
     for s in subjects:

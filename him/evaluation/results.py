@@ -33,6 +33,7 @@ from him.classify.order import OrderSummary
 from him.depth.features import KinectFeatureParams
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError
+from him.evaluation.adaptation import check_adapt
 from him.evaluation.intervals import cluster_bootstrap_interval, wilson_interval
 from him.evaluation.records import (
     AccuracyInterval,
@@ -110,6 +111,11 @@ class ExperimentConfig:
             actually used. An integer is a requirement: a data set with fewer trials of some motion
             is refused (:func:`him.evaluation.experiment.within_splits`).
         session_pairs: the cross-session design, one of :data:`SESSION_PAIRS` (default ``"first"``).
+        adapt: cross-session adaptation to the test session, one of
+            :data:`~him.evaluation.adaptation.ADAPT_MODES` (default ``"none"``), the same for every
+            classifier; ``calibration_reps``: the first K repetitions of each motion of a test session
+            set aside as its calibration trials and not tested (None: 1 for a recalibration, else 0;
+            :mod:`him.evaluation.adaptation`). Both need the cross-session protocol alone.
         mode: ``"trial"`` (the paper's: one decision per trial) or ``"window"`` (a decision per sliding
             window of ``window_s`` seconds every ``step_s`` seconds inside each trial, voted causally
             over the last ``vote`` windows; :mod:`him.evaluation.windows`).
@@ -126,7 +132,9 @@ class ExperimentConfig:
         random_state: seed of the fold shuffles, the orders and FCM: an integer in [0, 2**32 − 1]
             (numpy's range), or None for fresh entropy.
         n_jobs: joblib workers over folds: None (one), -1 (one per core) or an integer >= 1 (the other
-            negative counts of joblib are refused as likely typos).
+            negative counts of joblib are refused as likely typos). Reading, segmentation and features
+            run on threads (:mod:`him.recognition.parallel`): ``n_jobs`` of them, every core for None
+            or -1, and 1 the serial loop; their results do not depend on it.
         C, gamma: the SVM parameters without grid search, C > 0, gamma > 0 or ``"scale"``/``"auto"``.
         emg_features, zc_eps_uV, ssc_eps_uV, kinect_params: feature settings as in
             :class:`~him.recognition.recognizer.Recognizer`.
@@ -137,6 +145,8 @@ class ExperimentConfig:
     classifiers: tuple[str, ...] = CLASSIFIER_NAMES
     n_splits: int | None = PAPER_SPLITS
     session_pairs: str = "first"
+    adapt: str = "none"
+    calibration_reps: int | None = None
     mode: str = "trial"
     window_s: float = 0.2
     step_s: float = 0.05
@@ -204,6 +214,7 @@ class ExperimentConfig:
             else:
                 check_number(value, name, inclusive=True)
         check_emg_features(self.emg_features)  # Table 2 names or a feature set; raises on unknown names
+        check_adapt(self.adapt, self.calibration_reps, self.protocols)
         if self.kinect_params is not None and not isinstance(self.kinect_params, KinectFeatureParams):
             got = type(self.kinect_params).__name__
             raise InvalidInputError(f"kinect_params must be a KinectFeatureParams or None, got {got}")

@@ -27,22 +27,24 @@ vector of Eq. 25 of *one* frame, the latest of its trial captured at or before t
 (:attr:`TrialData.frame_t`), or the trial's first frame while none was captured yet; then one column
 ``kinect_valid_fraction``, 1 if a hand was found in that frame, else 0 with zeros for the vector
 (:func:`frame_kinect_vector`). An online recogniser uses the latest frame delivered with the stream,
-through the same function.
+through the same function. The Kinect columns are computed in :mod:`him.recognition.kinect_columns`.
+
+``n_jobs`` of :func:`emg_trial_features`, :func:`kinect_trial_features` and :func:`window_matrix`:
+threads over blocks of trials (:mod:`him.recognition.parallel`); 1 (the default) runs in the calling
+thread, and the features are the same, bit for bit, whatever ``n_jobs``.
 """
 
 from __future__ import annotations
 
 import logging
 from collections.abc import Sequence
-from typing import NamedTuple
 
 import numpy as np
 import numpy.typing as npt
 from sklearn.base import BaseEstimator, TransformerMixin
 
 from him._validation import check_finite, format_choices
-from him.depth.camera import CameraIntrinsics
-from him.depth.features import KinectFeatureParams, kinect_features
+from him.depth.features import KinectFeatureParams
 from him.depth.features import feature_names as kinect_feature_names
 from him.emg.features import (
     DEFAULT_FEATURES,
@@ -51,6 +53,7 @@ from him.emg.features import (
     window_starts,
 )
 from him.errors import InvalidInputError, NotFittedYetError
+from him.recognition import parallel
 from him.recognition.checks import check_emg_range
 from him.recognition.emg_columns import (
     EmgFeatures,
@@ -59,6 +62,13 @@ from him.recognition.emg_columns import (
     emg_segment_vector,
     emg_window_matrix,
 )
+from him.recognition.kinect_columns import (
+    KinectFrame,
+    frame_kinect_vector,
+    kinect_trial_features,
+    kinect_window_columns,
+)
+from him.recognition.parallel import block_slices, thread_map
 from him.recognition.thresholds import AUTO_EPS, Eps, check_eps, fit_eps, trial_eps
 from him.recognition.trials import TRIAL_SOURCES, TrialData, TrialSet, check_trials, trials_from_recording
 
@@ -107,12 +117,29 @@ def _trial_emg(t: TrialData, i: int) -> np.ndarray:
     return x
 
 
+def _emg_rows(
+    trials: Sequence[TrialData], block: slice, names: EmgFeatures, zc: Eps, ssc: Eps
+) -> list[np.ndarray]:
+    """The sEMG feature vectors of ``trials[block]`` (trials named by their index in ``trials``)."""
+    rows = []
+    for i in range(block.start, block.stop):
+        t = trials[i]
+        eps = {"zc_eps_uV": trial_eps(zc, t, ZC_EPS_UV), "ssc_eps_uV": trial_eps(ssc, t, SSC_EPS_UV)}
+        try:
+            rows.append(emg_segment_vector(t.emg_uV, names, **eps))
+        except InvalidInputError as err:
+            _trial_emg(t, i)  # a bad sample: raise its message in the recogniser's terms
+            raise InvalidInputError(f"trial {i}: {err}") from None
+    return rows
+
+
 def emg_trial_features(
     trials: Sequence[TrialData],
     names: EmgFeatures = DEFAULT_FEATURES,
     *,
     zc_eps_uV: Eps = AUTO_EPS,
     ssc_eps_uV: Eps = AUTO_EPS,
+    n_jobs: int | None = 1,
 ) -> np.ndarray:
     """sEMG features of each whole trial: (n_trials, D) float64, feature-major.
 
@@ -120,123 +147,50 @@ def emg_trial_features(
 
     Each trial is read once as stored (float32 µV, or int16 counts), its samples checked on the way
     (finite, within ±10⁶ µV) by :func:`him.emg.features.segment_features`. ``zc_eps_uV`` /
-    ``ssc_eps_uV``: µV, (C,) arrays, or ``"auto"`` resolved per trial (:func:`trial_eps`).
+    ``ssc_eps_uV``: µV, (C,) arrays, or ``"auto"`` resolved per trial (:func:`trial_eps`). ``n_jobs``:
+    threads over blocks of trials (module docstring).
 
     Raises:
-        InvalidInputError: a bad name or threshold; a trial that is not (n, C) with n ≥ 2, or with a
-            non-finite sample or one beyond ±10⁶ µV (trial, sample and channel named).
+        InvalidInputError: a bad name, threshold or ``n_jobs``; a trial that is not (n, C) with n ≥ 2, or
+            with a non-finite sample or one beyond ±10⁶ µV (the first in order: trial, sample and
+            channel named).
     """
     names = check_emg_features(names)
     zc, ssc = check_eps(zc_eps_uV, "zc_eps_uV"), check_eps(ssc_eps_uV, "ssc_eps_uV")
-    rows = []
-    for i, t in enumerate(trials):
-        eps = {"zc_eps_uV": trial_eps(zc, t, ZC_EPS_UV), "ssc_eps_uV": trial_eps(ssc, t, SSC_EPS_UV)}
-        try:
-            rows.append(emg_segment_vector(t.emg_uV, names, **eps))
-        except InvalidInputError as err:
-            _trial_emg(t, i)  # a bad sample: raise its message in the recogniser's terms
-            raise InvalidInputError(f"trial {i}: {err}") from None
+    trials = list(trials)
+    blocks = thread_map(lambda b: _emg_rows(trials, b, names, zc, ssc), block_slices(len(trials)), n_jobs)
+    rows = [r for block in blocks for r in block]
     if not rows:
         return np.zeros((0, len(emg_columns(names, 1))))
     return np.vstack(rows)
 
 
-class KinectFrame(NamedTuple):
-    """One Kinect frame as the window mode uses it.
-
-    Attributes:
-        depth: (H, W) uint16 depth crop in mm (0 = no reading).
-        rgb: (H, W, 3) uint8 colour crop, or None.
-        camera: intrinsics of this crop (the full camera's ``cropped`` at the crop's origin).
-    """
-
-    depth: np.ndarray
-    rgb: np.ndarray | None
-    camera: CameraIntrinsics
-
-
-def frame_kinect_vector(
-    frame: KinectFrame | None, params: KinectFeatureParams | None = None, *, use_rgb: bool = True
-) -> np.ndarray:
-    """Eq. 25 of one frame plus its valid flag: (D + 1,) float64, the Kinect columns of a window.
-
-    None (no frame yet) and a frame without a hand give zeros and a flag of 0, as a trial without any
-    valid frame does in :func:`kinect_trial_features`. ``use_rgb=False`` ignores the colour crop.
-    """
-    p = KinectFeatureParams() if params is None else params
-    out = np.zeros(p.n_features + 1)
-    if frame is None:
-        return out
-    r = kinect_features(frame.depth, frame.rgb if use_rgb else None, frame.camera, p)
-    if r.valid:
-        out[:-1], out[-1] = r.vector, 1.0
+def _window_rows(
+    trials: Sequence[TrialData], block: slice, window_s: float, step_s: float, kw: dict
+) -> list[tuple[np.ndarray, int]]:
+    """``(features, trial index)`` of each trial of ``trials[block]`` for :func:`window_matrix`."""
+    out = []
+    for i in range(block.start, block.stop):
+        t = trials[i]
+        x = _trial_emg(t, i)
+        size = int(window_s * t.fs + 0.5)
+        if x.shape[0] < size:
+            raise InvalidInputError(
+                f"trial {i} has {x.shape[0]} samples, shorter than one window of {size} samples "
+                f"({window_s} s at {t.fs:g} Hz)"
+            )
+        parts = []
+        if kw["modality"] in ("semg", "hybrid"):
+            eps = {
+                "zc_eps_uV": trial_eps(kw["zc"], t, ZC_EPS_UV),
+                "ssc_eps_uV": trial_eps(kw["ssc"], t, SSC_EPS_UV),
+            }
+            parts.append(emg_window_matrix(x, t.fs, window_s, step_s, kw["names"], **eps))
+        if kw["modality"] in ("kinect", "hybrid"):
+            ends = window_starts(x.shape[0], t.fs, window_s, step_s) + size
+            parts.append(kinect_window_columns(t, i, ends, kw["kinect_params"], kw["use_rgb"]))
+        out.append((np.hstack(parts), i))
     return out
-
-
-def _trial_frame(t: TrialData, i: int, f: int) -> KinectFrame:
-    """Frame ``f`` of trial ``i`` with the intrinsics of its crop."""
-    if t.intrinsics is None:
-        raise InvalidInputError(f"trial {i} has {t.n_frames} depth frames but no camera intrinsics")
-    origin = (0, 0) if t.crop_origin is None else (int(t.crop_origin[f][0]), int(t.crop_origin[f][1]))
-    camera = t.intrinsics.cropped(origin, t.depth.shape[1:])
-    return KinectFrame(t.depth[f], None if t.rgb is None else t.rgb[f], camera)
-
-
-def kinect_trial_features(
-    trials: Sequence[TrialData], params: KinectFeatureParams | None = None, *, use_rgb: bool = True
-) -> np.ndarray:
-    """Eq. 25 averaged over each trial's valid frames, plus the valid fraction: (n_trials, D + 1).
-
-    ``use_rgb=False`` segments the hand from depth alone even where a trial has colour crops.
-
-    Raises:
-        InvalidInputError: a trial has frames but no intrinsics, or a malformed frame.
-    """
-    p = KinectFeatureParams() if params is None else params
-    out = np.zeros((len(trials), p.n_features + 1))
-    for i, t in enumerate(trials):
-        if t.n_frames == 0:
-            continue
-        v = np.array(
-            [frame_kinect_vector(_trial_frame(t, i, f), p, use_rgb=use_rgb) for f in range(t.n_frames)]
-        )
-        valid = v[:, -1] > 0
-        if valid.any():
-            out[i, :-1] = np.mean(v[valid, :-1], axis=0)
-            out[i, -1] = valid.sum() / t.n_frames
-    return out
-
-
-def _window_frames(t: TrialData, i: int, ends: np.ndarray) -> np.ndarray:
-    """Index of the frame each window of trial ``i`` uses: the latest captured at or before the window's
-    last sample ``ends - 1`` (a frame at ``frame_t`` belongs to sample ``floor(frame_t · fs)``), or the
-    trial's first frame (in time) while none was yet."""
-    if t.frame_t is None:
-        raise InvalidInputError(
-            f"trial {i} has {t.n_frames} depth frame(s) but no frame_t; the window mode with Kinect "
-            "features takes the latest frame at or before each window's end, so it needs the frames' "
-            "times (trials_from_recording sets them)"
-        )
-    ft = np.asarray(t.frame_t, dtype=np.float64)
-    if ft.shape != (t.n_frames,) or not np.isfinite(ft).all():
-        raise InvalidInputError(
-            f"trial {i}: frame_t must be ({t.n_frames},) finite seconds, one per frame; got shape {ft.shape}"
-        )
-    order = np.argsort(ft, kind="stable")
-    at = np.floor(ft[order] * t.fs)
-    return order[np.maximum(np.searchsorted(at, ends - 1, side="right") - 1, 0)]
-
-
-def _kinect_windows(
-    t: TrialData, i: int, ends: np.ndarray, params: KinectFeatureParams | None, use_rgb: bool
-) -> np.ndarray:
-    """(n_windows, D + 1) Kinect columns of the windows of trial ``i`` ending at ``ends`` (exclusive)."""
-    p = KinectFeatureParams() if params is None else params
-    if t.n_frames == 0:
-        return np.zeros((ends.size, p.n_features + 1))
-    use = _window_frames(t, i, ends)
-    vectors = {f: frame_kinect_vector(_trial_frame(t, i, f), p, use_rgb=use_rgb) for f in np.unique(use)}
-    return np.stack([vectors[f] for f in use])
 
 
 def window_matrix(
@@ -250,6 +204,8 @@ def window_matrix(
     modality: str = "semg",
     kinect_params: KinectFeatureParams | None = None,
     use_rgb: bool = True,
+    n_jobs: int | None = 1,
+    progress: bool = False,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sliding-window features inside each trial (windows of :func:`him.emg.features.window_starts`).
 
@@ -262,38 +218,35 @@ def window_matrix(
             window's frame, see the module docstring) or ``"hybrid"`` (both, sEMG first, Eq. 26).
         kinect_params: Kinect feature parameters (None: the defaults).
         use_rgb: use the colour crops in the hand segmentation.
+        n_jobs: threads over blocks of trials (module docstring); 1 runs in this thread.
+        progress: show a progress bar over the blocks of trials.
 
     Returns:
         ``(X, owner)``: (n_windows, D) features and (n_windows,) index of the trial of each row.
 
     Raises:
-        InvalidInputError: an unknown modality; a trial shorter than one window (named, with its length
-            and the window's); with Kinect, a trial with frames but without intrinsics or ``frame_t``.
+        InvalidInputError: an unknown modality or a bad ``n_jobs``; a trial shorter than one window
+            (named, with its length and the window's); with Kinect, a trial with frames but without
+            intrinsics or ``frame_t`` (the first such trial in order).
     """
     check_modality(modality)
     names = check_emg_features(names)
     zc, ssc = check_eps(zc_eps_uV, "zc_eps_uV"), check_eps(ssc_eps_uV, "ssc_eps_uV")
-    blocks, owners = [], []
-    for i, t in enumerate(trials):
-        x = _trial_emg(t, i)
-        size = int(window_s * t.fs + 0.5)
-        if x.shape[0] < size:
-            raise InvalidInputError(
-                f"trial {i} has {x.shape[0]} samples, shorter than one window of {size} samples "
-                f"({window_s} s at {t.fs:g} Hz)"
-            )
-        parts = []
-        if modality in ("semg", "hybrid"):
-            kw = {"zc_eps_uV": trial_eps(zc, t, ZC_EPS_UV), "ssc_eps_uV": trial_eps(ssc, t, SSC_EPS_UV)}
-            parts.append(emg_window_matrix(x, t.fs, window_s, step_s, names, **kw))
-        if modality in ("kinect", "hybrid"):
-            ends = window_starts(x.shape[0], t.fs, window_s, step_s) + size
-            parts.append(_kinect_windows(t, i, ends, kinect_params, use_rgb))
-        blocks.append(np.hstack(parts))
-        owners.append(np.full(blocks[-1].shape[0], i, dtype=np.int64))
-    if not blocks:
+    trials = list(trials)
+    kw = {"modality": modality, "names": names, "zc": zc, "ssc": ssc}
+    kw.update(kinect_params=kinect_params, use_rgb=use_rgb)
+    blocks = thread_map(
+        lambda b: _window_rows(trials, b, window_s, step_s, kw),
+        block_slices(len(trials)),
+        n_jobs,
+        progress=f"{modality} window features" if progress else None,
+        unit=f"×{parallel.BLOCK_TRIALS} trials",
+    )
+    rows = [r for block in blocks for r in block]
+    if not rows:
         return np.zeros((0, 0)), np.zeros(0, dtype=np.int64)
-    return np.vstack(blocks), np.concatenate(owners)
+    X = np.vstack([f for f, _ in rows])
+    return X, np.concatenate([np.full(f.shape[0], i, dtype=np.int64) for f, i in rows])
 
 
 class TrialFeatures(TransformerMixin, BaseEstimator):

@@ -23,13 +23,18 @@ whatever the unit of its sEMG (:func:`recording_unit`):
 For recordings of unknown unit each trial carries ``rest_rms_uV``, the per-channel RMS of the
 high-passed rest, from which ``zc_eps_uV="auto"`` / ``ssc_eps_uV="auto"`` set the ZC and SSC thresholds
 (:func:`him.emg.features.eps_from_rest`).
+
+:func:`read_trials` reads the recordings of a data set and cuts them, on threads: one recording is read
+while those read before it are segmented and cut.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
+import time
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
@@ -41,14 +46,17 @@ from him.emg.envelope import CALIBRATION_S
 from him.emg.filters import EMGFilter
 from him.emg.segmentation import Segment, segment_sum, sum_counts
 from him.errors import InvalidInputError
+from him.recognition.parallel import thread_map
 
 __all__ = [
     "REST_SOURCES",
     "SEGMENT_HIGHPASS_HZ",
     "TRIAL_SOURCES",
+    "RecordingTrials",
     "TrialData",
     "TrialSet",
     "check_trials",
+    "read_trials",
     "recording_unit",
     "segment_recording",
     "trials_from_recording",
@@ -300,3 +308,86 @@ def check_trials(X: object) -> list[TrialData]:
         if not isinstance(t, TrialData):
             raise InvalidInputError(f"X[{i}] must be a TrialData, got {type(t).__name__}")
     return out
+
+
+class RecordingSource(Protocol):
+    """What :func:`read_trials` reads: a :class:`~him.data.Dataset`, or recordings held alike."""
+
+    def __len__(self) -> int: ...
+
+    def read(self, i: int, *, load_frames: bool = True) -> Recording: ...
+
+
+class RecordingTrials(NamedTuple):
+    """The trials of one recording, as :func:`read_trials` returns them.
+
+    Attributes:
+        subject_id: the recording's subject.
+        attrs: the recording's attributes (``session``, ``class_names``, …).
+        trials: its :class:`TrialSet`.
+        segmentation: ``(start, stop)`` of its :func:`segment_recording`, s of ``time.perf_counter``,
+            or None when it was not segmented.
+    """
+
+    subject_id: int
+    attrs: dict[str, Any]
+    trials: TrialSet
+    segmentation: tuple[float, float] | None
+
+
+_READ_LOCK = threading.Lock()
+"""One recording file is read at a time: HDF5 serves one call at a time anyway, and reading from several
+threads at once is not safe in every h5py build."""
+
+
+def read_trials(
+    dataset: RecordingSource,
+    *,
+    source: str = "trials",
+    segment: bool = False,
+    load_frames: bool = True,
+    n_jobs: int | None = 1,
+    progress: bool = False,
+) -> list[RecordingTrials]:
+    """Read every recording of ``dataset`` and cut it into trials (:func:`trials_from_recording`).
+
+    With ``n_jobs`` > 1 the recordings are read one at a time, in order, on a pool of threads, each
+    segmented and cut while the next is read (the reads release the GIL); the trials are those of the
+    serial loop, in the same order. Each thread holds one recording at a time (then only its trials).
+
+    Args:
+        dataset: the recordings.
+        source: as in :func:`trials_from_recording`; ``"segmentation"`` segments every recording.
+        segment: segment every recording with :func:`segment_recording` whatever the ``source`` (and
+            time it).
+        load_frames: read the Kinect frames.
+        n_jobs: threads (None / -1: every core; 1: this thread).
+        progress: show a progress bar over the recordings.
+
+    Returns:
+        One :class:`RecordingTrials` per recording, in order.
+
+    Raises:
+        InvalidInputError: an unknown ``source`` or a bad ``n_jobs``. The errors of reading, segmenting
+            and cutting the first recording in order that fails.
+    """
+    if source not in TRIAL_SOURCES:
+        raise InvalidInputError(
+            f"unknown source {source!r}; expected one of: {format_choices(TRIAL_SOURCES)}"
+        )
+
+    def one(i: int) -> RecordingTrials:
+        with _READ_LOCK:
+            rec = dataset.read(i, load_frames=load_frames)
+        kw, interval = {}, None
+        if segment or source == "segmentation":
+            t0 = time.perf_counter()
+            kw["segments"] = segment_recording(rec)
+            interval = (t0, time.perf_counter())
+        if source != "segmentation":
+            kw = {}
+        ts = trials_from_recording(rec, source=source, **kw)
+        return RecordingTrials(rec.subject_id, rec.attrs, ts, interval)
+
+    bar = "reading recordings" if progress else None
+    return thread_map(one, range(len(dataset)), n_jobs, progress=bar, unit="rec")

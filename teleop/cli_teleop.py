@@ -181,6 +181,7 @@ def _report(summary: Any) -> str:
 
 def _cmd_teleop(args: argparse.Namespace) -> int:
     from teleop.session import TeleopSession, has_display
+    from teleop.sim.ik import load_compiled_ik
     from teleop.video import VideoWriter
 
     model = load_window_model(args.model)
@@ -197,6 +198,7 @@ def _cmd_teleop(args: argparse.Namespace) -> int:
         )
     summary = None
     exc_seen: BaseException | None = None
+    load_compiled_ik()  # before the stream's clock starts, not in its first tick
     try:
         with sigterm_as_interrupt():
             with contextlib.ExitStack() as stack:

@@ -1,15 +1,24 @@
-"""Fingertip inverse kinematics with mink: fingertip positions relative to the palm.
+"""Fingertip inverse kinematics: mink's task QP for fingertip positions relative to the palm.
 
 :class:`FingertipIK` solves differential IK on any MuJoCo hand that has fingertip sites and a palm
 body: one ``mink.RelativeFrameTask`` per fingertip site with respect to the palm frame (position only),
 a light ``mink.PostureTask`` towards the rest posture that settles the redundant joints, joint-range
-limits (``mink.ConfigurationLimit``) and joint-speed limits (``mink.VelocityLimit``), solved as a
-quadratic program by ``daqp``.
+limits (``mink.ConfigurationLimit``) and joint-speed limits (``mink.VelocityLimit``): one quadratic
+program per control tick.
 
 Targets are palm-frame positions (metres), so the palm may move in the world. A position-only target
 is written into mink's SE(3) task with the fingertip's *current* orientation relative to the palm; the
 task error is then exactly the position error (rotated into the fingertip frame) and the orientation
 rows, which carry zero cost, never distort it.
+
+Two backends solve this QP. ``"mink"`` builds it task by task with mink and solves it with ``daqp``.
+``"fast"`` (the default) builds the same cost matrix, linear term and bounds from the model's arrays
+(:mod:`teleop.sim._ik_fast`: position Jacobians of the hinges and slides, the posture rows, mink's
+Levenberg–Marquardt term and global damping, the joint-range and joint-speed bounds on the velocity)
+and solves it exactly with an active-set method on the bounds, compiled with numba when it imports;
+its velocity equals mink's to rounding (~1e-13 relative, where ``daqp`` runs at tight tolerances: at its
+default 1e-6 primal tolerance ``daqp`` leaves a bound violated by up to 1e-6 rad). A model with a ball
+or free joint keeps mink (logged at INFO; :attr:`FingertipIK.backend` says which one runs).
 
 :meth:`FingertipIK.step` is one control tick (solve + integrate over ``dt``: the 100 Hz real-time use);
 :meth:`FingertipIK.solve` iterates ticks to convergence. Neither returns NaN: a failed QP or a
@@ -31,13 +40,17 @@ import qpsolvers
 from him._validation import check_positive, format_choices
 from him.errors import InvalidInputError
 from him.joints import TIP_SITES
+from teleop.sim import _ik_fast
 from teleop.sim.validation import as_float_array, as_mj_model, check_count
 
-__all__ = ["FingertipIK", "IKResult"]
+__all__ = ["FingertipIK", "IKResult", "load_compiled_ik"]
 
 logger = logging.getLogger(__name__)
 
 _LIMITED_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+_BACKENDS = ("fast", "mink")
+_DAMPING = 1e-12
+"""Global damping of the QP's diagonal: ``mink.solve_ik``'s default, given to both backends."""
 
 
 def _fixed_in_world(model: mujoco.MjModel, body: int) -> bool:
@@ -75,6 +88,15 @@ def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
     return [mujoco.mj_id2name(model, obj, i) or f"#{i}" for i in range(count)]
 
 
+def load_compiled_ik() -> bool:
+    """Load the fast backend's compiled kernels now rather than at the first :class:`FingertipIK`.
+
+    A real-time loop calls it before its stream starts, so that its first control tick does not wait
+    for numba (about a second). Returns True when numba compiled them (False: the numpy path runs).
+    """
+    return _ik_fast.ik.compiled() is not None
+
+
 class FingertipIK:
     """Differential IK that places fingertip sites at palm-frame positions.
 
@@ -96,12 +118,19 @@ class FingertipIK:
         tol: default convergence tolerance in metres per fingertip.
         rest_q: (nq,) posture of the posture task and of :meth:`reset` without argument; default the
             keyframe ``"rest"`` if the model has one, else ``model.qpos0`` clipped to the joint ranges.
+        backend: ``"fast"`` (the model's arrays and an exact active-set solve, module docstring) or
+            ``"mink"`` (mink's tasks and ``solver``). ``"fast"`` falls back to ``"mink"`` for a model
+            with a ball or free joint; ``solver`` also solves the rare QP whose active-set iterations
+            run out.
+
+    Attributes:
+        backend: the backend in use, ``"fast"`` or ``"mink"``.
 
     Raises:
-        InvalidInputError: a ``model`` that is not a MuJoCo model, unknown site, body or solver (the
-            message lists the valid ones), a non-positive or non-finite ``dt``, cost, limit or ``tol``,
-            a negative ``lm_damping``, a ``max_iters`` that is not a positive integer, or a bad
-            ``rest_q``.
+        InvalidInputError: a ``model`` that is not a MuJoCo model, unknown site, body, solver or
+            backend (the message lists the valid ones), a non-positive or non-finite ``dt``, cost,
+            limit or ``tol``, a negative ``lm_damping``, a ``max_iters`` that is not a positive integer,
+            or a bad ``rest_q``.
     """
 
     def __init__(
@@ -119,6 +148,7 @@ class FingertipIK:
         max_iters: int = 200,
         tol: float = 1e-4,
         rest_q: npt.ArrayLike | None = None,
+        backend: str = "fast",
     ) -> None:
         self.model = model = as_mj_model(model)
         if isinstance(tip_sites, str):
@@ -145,6 +175,10 @@ class FingertipIK:
         if solver not in qpsolvers.available_solvers:
             raise InvalidInputError(
                 f"unknown QP solver {solver!r}; available: {format_choices(qpsolvers.available_solvers)}"
+            )
+        if backend not in _BACKENDS:
+            raise InvalidInputError(
+                f"unknown IK backend {backend!r}; expected one of: {format_choices(_BACKENDS)}"
             )
         self.root = root
         self.solver = solver
@@ -192,6 +226,24 @@ class FingertipIK:
                 model.joint(j).name for j in range(model.njnt) if int(model.jnt_type[j]) in _LIMITED_TYPES
             ]
             self.limits.append(mink.VelocityLimit(model, dict.fromkeys(joints, self.velocity_limit)))
+        self._fast: _ik_fast.FastFingertipQP | None = None
+        gap = _ik_fast.fast_path_gap(model) if backend == "fast" else None
+        if gap is not None:
+            logger.info("IK: %s; the mink backend builds and solves the QP", gap)
+        elif backend == "fast":
+            self._fast = _ik_fast.FastFingertipQP(
+                model,
+                self._site_ids,
+                self._root_id,
+                position_cost=self.position_cost,
+                posture_cost=self.posture_cost,
+                lm_damping=lm_damping,
+                damping=_DAMPING,
+                limit_gain=self.limits[0].gain,
+                velocity_limit=self.velocity_limit,
+                dt=self.dt,
+            )
+        self.backend = "mink" if self._fast is None else "fast"
 
     # -- set-up helpers ----------------------------------------------------------------------------
     def _default_rest(self) -> np.ndarray:
@@ -217,7 +269,7 @@ class FingertipIK:
     def _check_targets(
         self, targets: npt.ArrayLike | Mapping[str, npt.ArrayLike]
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Targets → ((n_tips, 3) palm-frame metres, (n_tips,) bool mask of targeted tips)."""
+        """Targets → ((n_tips, 3) C-ordered palm-frame metres, (n_tips,) bool mask of targeted tips)."""
         n = len(self.tip_sites)
         if isinstance(targets, Mapping):
             unknown = [k for k in targets if k not in self.tip_sites]
@@ -245,14 +297,14 @@ class FingertipIK:
                 )
             active = np.ones(n, dtype=bool)
         if np.isfinite(out).all():
-            return out, active
+            return np.ascontiguousarray(out), active
         bad = ~np.all(np.isfinite(out), axis=1) & active
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             raise InvalidInputError(
                 f"target of {self.tip_sites[i]!r} is {out[i].tolist()}; targets must be finite"
             )
-        return out, active
+        return np.ascontiguousarray(out), active
 
     # -- state -------------------------------------------------------------------------------------
     @property
@@ -298,17 +350,28 @@ class FingertipIK:
         return tasks
 
     def _errors(self, targets: np.ndarray, active: np.ndarray) -> np.ndarray:
+        if self._fast is not None:
+            return self._fast.errors(self.configuration.data, targets, active)
         return np.where(active, np.linalg.norm(self.tip_positions() - targets, axis=1), 0.0)
 
     def _tick(self, targets: np.ndarray, active: np.ndarray) -> bool:
         """One solve + integrate; False (q unchanged) if the QP failed or its velocity was not finite."""
+        if self._fast is not None:  # Δq = v·dt added to the hinges and slides, then the kinematics
+            why = self._fast.advance(self.configuration.data, targets, active, self.rest_q, self.solver)
+            if why:
+                logger.warning("IK: %s; keeping the previous q", why)
+                return False
+            self.configuration.update()
+            return True
         tasks = self._set_targets(targets, active)
         try:
-            v = mink.solve_ik(self.configuration, tasks, self.dt, self.solver, limits=self.limits)
+            v = mink.solve_ik(
+                self.configuration, tasks, self.dt, self.solver, damping=_DAMPING, limits=self.limits
+            )
         except mink.NoSolutionFound:
             logger.warning("IK: the QP solver %r found no solution; keeping the previous q", self.solver)
             return False
-        if not np.all(np.isfinite(v)):
+        if not np.isfinite(v).all():
             logger.warning("IK: the QP returned a non-finite velocity; keeping the previous q")
             return False
         self.configuration.integrate_inplace(v, self.dt)
@@ -330,7 +393,7 @@ class FingertipIK:
         tgt, active = self._check_targets(targets)
         ok = self._tick(tgt, active)
         err = self._errors(tgt, active)
-        return IKResult(self.q, err, int(ok), ok and bool(np.all(err <= self.tol)))
+        return IKResult(self.q, err, int(ok), ok and bool(err.max() <= self.tol))
 
     def solve(
         self,

@@ -120,7 +120,7 @@ def test_velocity_limit_bounds_every_step(model):
 
 
 def test_failed_qp_keeps_q_and_warns(model, monkeypatch, caplog):
-    ik = FingertipIK(model)
+    ik = FingertipIK(model, backend="mink")
     q0 = ik.q
 
     def fail(*args, **kwargs):

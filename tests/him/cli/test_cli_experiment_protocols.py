@@ -54,7 +54,7 @@ def test_repeated_and_comma_listed_protocols_are_one_list(
         seen.append(cfg.protocols)
         raise KeyboardInterrupt  # stop before any work: the configuration is all this test needs
 
-    monkeypatch.setattr("him.cli.recognition.run_experiment", record)
+    monkeypatch.setattr("him.cli.experiment.run_experiment", record)
     runs = [
         ["--protocol", "within", "--protocol", "loso"],
         ["--protocol", "within,loso"],

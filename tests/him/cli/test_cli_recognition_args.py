@@ -49,7 +49,7 @@ def no_work(monkeypatch):
         raise AssertionError("recordings were read before the arguments were checked")
 
     monkeypatch.setattr("him.cli.recognition.load_trials", never)
-    monkeypatch.setattr("him.cli.recognition.run_experiment", never)
+    monkeypatch.setattr("him.cli.experiment.run_experiment", never)
 
 
 def _run(argv: list[str], capsys) -> tuple[int, str, str]:

@@ -50,6 +50,7 @@ __all__ = [
     "calibration_folds",
     "calibration_reps",
     "check_adapt",
+    "describe_adaptation",
     "split_calibration",
 ]
 
@@ -200,3 +201,20 @@ def adapted_matrices(
         return Xtr, [_standardise(X[rows(f.test)], X[rows(f.calibration)]) for f in folds]
     ref = X[train]
     return _standardise(ref, ref), [_standardise(X[rows(f.test)], X[rows(f.calibration)]) for f in folds]
+
+
+def describe_adaptation(adapt: str, reps: int | None) -> str:
+    """The adaptation and its calibration trials in words, for a report's protocol title ('' for none)."""
+    k = calibration_reps(adapt, reps)
+    if adapt == "none" and not k:
+        return ""
+    how = {
+        "none": "no adaptation",
+        "rescale": "each test session standardised on its own unlabelled windows"
+        + (" of its calibration trials" if k else ""),
+        "recalibrate": "the calibration trials labelled and added to the training set",
+        "rescale+recalibrate": "the calibration trials labelled and added to the training set, each session "
+        "standardised on its own (calibration) windows",
+    }[adapt]
+    cal = f"; the first {k} repetition(s) of each motion of a test session are calibration trials, not tested"
+    return f" (adaptation {adapt}: {how}{cal if k else ''})"

@@ -35,6 +35,7 @@ from tqdm.auto import tqdm
 from him._version import __version__
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError
+from him.evaluation.adaptation import describe_adaptation
 from him.evaluation.export import result_json
 from him.evaluation.figures import (
     figure_confusion,
@@ -103,9 +104,12 @@ def _protocol_title(protocol: str, config: ExperimentConfig) -> str:
     if protocol == "loso":
         return "leave-one-subject-out (cross-subject)"
     if protocol == "cross-session":
-        if config.session_pairs == "first":
-            return "cross-session: train on each subject's first session, test on each later session"
-        return "cross-session: every ordered pair of a subject's sessions (train on one, test on another)"
+        pairs = (
+            "train on each subject's first session, test on each later session"
+            if config.session_pairs == "first"
+            else "every ordered pair of a subject's sessions (train on one, test on another)"
+        )
+        return f"cross-session: {pairs}" + describe_adaptation(config.adapt, config.calibration_reps)
     k = config.n_splits  # None only in a result not made by run_experiment
     folds = "stratified" if k is None else f"stratified {k}-fold"
     paper = "the paper's protocol" if k == PAPER_SPLITS else f"the paper's protocol has {PAPER_SPLITS} folds"

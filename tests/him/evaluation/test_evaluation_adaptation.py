@@ -154,3 +154,16 @@ def test_adaptation_needs_the_cross_session_protocol_alone() -> None:
 def test_a_test_session_with_too_few_repetitions_is_refused(shifted) -> None:
     with pytest.raises(InvalidInputError, match=r"subject 0, session 2 has 4 trial\(s\) of motion 0"):
         run_experiment(shifted, ExperimentConfig(adapt="recalibrate", calibration_reps=4, **FAST))
+
+
+def test_the_report_title_states_the_adaptation_and_the_calibration_trials():
+    from him.evaluation.report import _protocol_title
+    from him.evaluation.results import ExperimentConfig
+
+    plain = _protocol_title("cross-session", ExperimentConfig(protocols=("cross-session",)))
+    assert "adaptation" not in plain
+    cfg = ExperimentConfig(protocols=("cross-session",), adapt="recalibrate")
+    title = _protocol_title("cross-session", cfg)
+    assert "adaptation recalibrate" in title and "first 1 repetition(s)" in title and "not tested" in title
+    cfg = ExperimentConfig(protocols=("cross-session",), adapt="rescale")
+    assert "unlabelled windows)" in _protocol_title("cross-session", cfg)

@@ -29,6 +29,7 @@ __all__ = [
     "kth_smallest",
     "largest_component",
     "median_depth",
+    "near_mask",
     "ring_counts",
     "skin_median",
     "skin_u8",
@@ -57,6 +58,8 @@ def _compiled() -> SimpleNamespace | None:
             sk.palm_circle,
             mk.binary_median,
             mk.gaussian_density,
+            sk.palm_fit,
+            sk.near_mask,
         )
     )
 
@@ -130,6 +133,18 @@ def kth_smallest(z: np.ndarray, within: np.ndarray | None, k: int) -> float | No
     return float(kk.kth_smallest(z, sel, within is not None, k, np.empty(z.size, np.float32)))
 
 
+def near_mask(z: np.ndarray, within: np.ndarray | None, k: int, t: float) -> tuple[np.ndarray, float] | None:
+    """Eq. 17 AND ``within``: ``(mask (H, W) uint8 0/1, V)`` as :func:`him.depth.segment.depth_mask`
+    gives them (V = 0.0 and an empty mask when no pixel qualifies), or None without kernels."""
+    kk = kernels()
+    if kk is None:
+        return None
+    out = np.zeros(z.shape, np.uint8)
+    sel = within if within is not None else np.zeros((1, 1), bool)
+    v = float(kk.near_mask(z, sel, within is not None, k, t, np.empty(z.size, np.float32), out))
+    return out, max(v, 0.0)
+
+
 def median_depth(z: np.ndarray, mask: np.ndarray) -> float | None:
     """``np.median(z[mask & (z > 0)])`` (-1.0 when empty), or None without kernels."""
     k = kernels()
@@ -193,10 +208,18 @@ def _density_lanes(width: int) -> int:
     return lanes
 
 
+@functools.lru_cache(maxsize=256)
+def _gaussian(sigma: float) -> np.ndarray:
+    """OpenCV's float32 Gaussian kernel of a float image for ``sigma`` (read-only, shared)."""
+    taps = cv2.getGaussianKernel(_taps(sigma), sigma, cv2.CV_32F).ravel()
+    taps.flags.writeable = False
+    return taps
+
+
 def _density(
     k: SimpleNamespace, hand_u8: np.ndarray, sigma: float, vec_end: int, box: tuple, hand_only: bool = False
 ) -> np.ndarray:
-    taps = cv2.getGaussianKernel(_taps(sigma), sigma, cv2.CV_32F).ravel()
+    taps = _gaussian(sigma)
     h, w = hand_u8.shape
     out = np.zeros((h, w), np.float32)
     rows = np.empty((h + taps.size - 1, w), np.float32)
@@ -217,12 +240,6 @@ def density_start(
     lanes = _density_lanes(hand.shape[1])
     if not lanes:
         return None
-    x, y, bw, bh = cv2.boundingRect(hand_u8)
     w = hand.shape[1]
-    box = np.array((y, y + bh - 1, x, x + bw - 1), np.int64)
-    density = _density(k, hand_u8, sigma, w - w % lanes, box, True)
-    r, c = k.palm_start(hand, density, ratio, box)
-    gap = np.empty(hand.shape, np.int64)
-    dist = np.empty(hand.shape, np.float32)
-    r, c, d = k.palm_circle(hand_u8, gap, dist, r, c, 2, box)
+    r, c, d = k.palm_fit(hand, hand_u8, _gaussian(sigma), w - w % lanes, ratio, 2)
     return int(r), int(c), float(d)

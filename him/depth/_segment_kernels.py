@@ -7,7 +7,8 @@ rounds otherwise, the numpy path runs):
 * :func:`skin_u8`: Eq. 16 as numpy's ``rgb @ M.T + offset`` evaluates it (a fused multiply-add chain
   per component, as the BLAS kernel does), then the skin test, as 0/255 for the median filter.
 * :func:`kth_smallest`: an order statistic of the selected pixels (``np.partition``), and
-  :func:`median_of` with ``np.median``'s float32 mean of the two middle values.
+  :func:`median_of` with ``np.median``'s float32 mean of the two middle values; :func:`near_mask`:
+  Eq. 17's mask from the order statistic, with the skin, in one call.
 * :func:`largest_component`: 8-connected labelling in raster order (a component is numbered by its
   first pixel, as ``cv2.connectedComponentsWithStats`` numbers them) and the largest one, ties to the
   first.
@@ -16,7 +17,8 @@ rounds otherwise, the numpy path runs):
 * :func:`palm_start` and :func:`palm_circle`: the template pixel nearest the mask's centroid, then
   the hill climb on the exact Euclidean distance to the nearest non-hand pixel, evaluated only where
   the climb looks (``cv2.distanceTransform(DIST_L2, DIST_MASK_PRECISE)`` over the frame is exact,
-  ``sqrt`` of an integer squared distance in float32), in the hand's bounding box.
+  ``sqrt`` of an integer squared distance in float32), in the hand's bounding box; :func:`palm_fit`
+  runs the Gaussian density, both and the bounding box in one call.
 
 The Gaussian density and the median filter of the skin mask are in :mod:`him.depth._mask_kernels`.
 """
@@ -25,13 +27,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from him.depth import _mask_kernels as mk
 from him.depth._numba import fma64
 
 __all__ = [
     "kth_smallest",
     "largest_component",
     "median_of",
+    "near_mask",
     "palm_circle",
+    "palm_fit",
     "palm_start",
     "ring_background",
     "skin_u8",
@@ -269,7 +274,7 @@ def _edt(hand: np.ndarray, gap: np.ndarray, y: int, x: int, y0: int, y1: int) ->
 def palm_circle(
     hand: np.ndarray, gap: np.ndarray, dist: np.ndarray, r: int, c: int, step: int, box: np.ndarray
 ) -> tuple[int, int, np.float32]:
-    """The hill climb of ``segment._hill_climb`` from ``(r, c)`` on the exact distance transform.
+    """The hill climb of ``palm._hill_climb`` from ``(r, c)`` on the exact distance transform.
 
     Args:
         hand: (H, W) uint8 binary mask.
@@ -316,3 +321,57 @@ def palm_circle(
     if np.isnan(dist[r, c]):
         dist[r, c] = _edt(hand, gap, r, c, y0, y1)
     return r, c, dist[r, c]
+
+
+def palm_fit(
+    hand: np.ndarray, hand_u8: np.ndarray, taps: np.ndarray, vec_end: int, ratio: float, step: int
+) -> tuple[int, int, np.float32]:
+    """:func:`palm_start` on the Gaussian density of the hand (:func:`him.depth._mask_kernels.
+    gaussian_density`, ``hand_only``), then :func:`palm_circle`, in the hand's bounding box.
+
+    Args:
+        hand: (H, W) bool mask with at least one pixel; hand_u8: the same as uint8.
+        taps: (K,) float32 Gaussian kernel, K odd and at least 7; vec_end: as ``gaussian_density``.
+        ratio: ``T_v``; step: half-size of the climb's windows.
+
+    Returns:
+        ``(row, col, distance)`` of the local maximum reached.
+    """
+    h, w = hand.shape
+    y0, y1, x0, x1 = h, -1, w, -1
+    for y in range(h):
+        for x in range(w):
+            if hand[y, x]:
+                y0, y1, x0, x1 = min(y0, y), max(y1, y), min(x0, x), max(x1, x)
+    box = np.array((y0, y1, x0, x1), np.int64)
+    ks = taps.size
+    density = np.zeros((h, w), np.float32)
+    rows = np.empty((h + ks - 1, w), np.float32)
+    line = np.zeros(w + ks - 1, np.float32)
+    sums = np.empty((ks, ks), np.float32)
+    mk.gaussian_density(hand_u8, taps, vec_end, box, sums, rows, line, density, True)
+    r, c = palm_start(hand, density, ratio, box)
+    return palm_circle(hand_u8, np.empty((h, w), np.int64), np.empty((h, w), np.float32), r, c, step, box)
+
+
+def near_mask(
+    z: np.ndarray, sel: np.ndarray, use_sel: bool, k: int, t: float, buf: np.ndarray, out: np.ndarray
+) -> np.float32:
+    """Eq. 17: ``V`` = :func:`kth_smallest`, then ``out`` = 1 where ``0 < z < float32(V + t)`` (and ``sel``
+    when ``use_sel``), else 0; returns ``V`` (−1 when no pixel qualifies, ``out`` then untouched).
+
+    Args:
+        z: (H, W) float32 depth, metres; sel: (H, W) bool (or any array without ``use_sel``).
+        k, buf: as :func:`kth_smallest`; t: ``T`` in metres.
+        out: (H, W) uint8.
+    """
+    v = kth_smallest(z, sel, use_sel, k, buf)
+    if v < 0:
+        return v
+    lim = np.float32(np.float64(v) + t)
+    h, w = z.shape
+    for y in range(h):
+        for x in range(w):
+            zz = z[y, x]
+            out[y, x] = (zz > 0) & (zz < lim) & (not use_sel or sel[y, x])
+    return v

@@ -28,7 +28,8 @@ from __future__ import annotations
 
 import functools
 import logging
-from collections.abc import Callable
+import threading
+from collections import OrderedDict
 from types import SimpleNamespace
 
 import cv2
@@ -46,6 +47,9 @@ __all__ = [
     "MAX_N_BINS",
     "contour_disc_fractions",
     "curvature_features",
+    "curvature_histogram",
+    "disc_fractions_at",
+    "feature_kernels",
     "metric_radius_px",
 ]
 
@@ -59,8 +63,9 @@ _CACHED_GRID_MAX = 128
 """Radius grids up to this half-size are cached (66 KB each at most); larger ones are rebuilt."""
 _TABLE_MAX_PX = 64
 """Largest disc half-size summed by the compiled row tables (1 MB per 16 radii); larger: numpy."""
-_CACHED_TABLES = 16
-"""Row tables kept for the latest hand depths (at most 1 MB each, 0.2 MB for the paper's radii at 0.7 m)."""
+_TABLE_CACHE_BYTES = 32 << 20
+"""Memory of the row tables kept for the latest hand depths (at most 1 MB each, 0.2 MB for the paper's
+radii at 0.7 m: about 150 hand depths, the least recently used dropped first)."""
 
 
 def metric_radius_px(radius_m: npt.ArrayLike, depth_m: float, fx: float) -> np.ndarray:
@@ -154,6 +159,7 @@ def _disc_sums_numpy(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii:
 def _compiled_tables() -> SimpleNamespace | None:
     """The compiled disc sums, or None without numba or where their disc kernels differ from numpy's."""
     from him.depth import _disc_kernels as dk
+    from him.depth import _histogram_kernels as hk
 
     k = compile_kernels(
         (
@@ -163,6 +169,10 @@ def _compiled_tables() -> SimpleNamespace | None:
             dk.edge_counts,
             dk.disc_sums_table,
             dk.disc_fractions,
+            dk.contour_samples,
+            dk.window_fractions,
+            hk.fraction_histogram,
+            hk.sector_maxima,
         )
     )
     if k is None:
@@ -183,26 +193,40 @@ def _compiled_tables() -> SimpleNamespace | None:
     return k
 
 
-def _table_kernels() -> SimpleNamespace | None:
-    """:func:`_compiled_tables`, or None with ``HIM_DEPTH_BACKEND=numpy``."""
+def feature_kernels() -> SimpleNamespace | None:
+    """The compiled disc sums and histograms of the features (:mod:`him.depth._disc_kernels`,
+    :mod:`him.depth._histogram_kernels`), or None without numba, where their disc kernels differ from
+    numpy's, or with ``HIM_DEPTH_BACKEND=numpy``."""
     return None if resolve_backend(None) == "numpy" else _compiled_tables()
+
+
+_table_cache: OrderedDict[tuple[bytes, int], tuple[np.ndarray, np.ndarray]] = OrderedDict()
+_table_lock = threading.Lock()
 
 
 def _tables(k: SimpleNamespace, radii: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
     """The row tables of :func:`him.depth._disc_kernels.disc_tables` for discs up to ``m`` px and the
-    running sums of their row totals (read-only, shared by the frames at the same hand depth)."""
-    return _cached_tables(k.disc_tables, np.ascontiguousarray(radii, np.float64).tobytes(), m)
-
-
-@functools.lru_cache(maxsize=_CACHED_TABLES)
-def _cached_tables(disc_tables: Callable[..., None], radii: bytes, m: int) -> tuple[np.ndarray, np.ndarray]:
-    r = np.frombuffer(radii, np.float64)
+    running sums of their row totals (read-only, shared by the frames at the same hand depth; the latest
+    are kept within :data:`_TABLE_CACHE_BYTES`)."""
+    key = (np.ascontiguousarray(radii, np.float64).tobytes(), m)
+    with _table_lock:
+        hit = _table_cache.get(key)
+        if hit is not None:
+            _table_cache.move_to_end(key)
+            return hit
+    r = np.frombuffer(key[0], np.float64)
     table = np.empty((m + 1, 2 * m + 2, -(-r.size // LANES) * LANES), np.int64)
-    disc_tables(r, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
+    k.disc_tables(r, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
     totals = np.zeros((2 * m + 2, table.shape[2]), np.int64)
     np.cumsum(table[np.abs(np.arange(-m, m + 1)), -1], axis=0, out=totals[1:])
     table.flags.writeable = False
     totals.flags.writeable = False
+    with _table_lock:
+        _table_cache[key] = (table, totals)
+        size = sum(t.nbytes + s.nbytes for t, s in _table_cache.values())
+        while size > _TABLE_CACHE_BYTES and len(_table_cache) > 1:
+            t, s = _table_cache.popitem(last=False)[1]
+            size -= t.nbytes + s.nbytes
     return table, totals
 
 
@@ -213,7 +237,7 @@ def _disc_sums(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii: np.nd
     (:mod:`him.depth._disc_kernels`); compiled up to discs of :data:`_TABLE_MAX_PX` px.
     """
     m = int(np.ceil(radii.max() + 0.5))
-    k = _table_kernels() if m <= _TABLE_MAX_PX else None
+    k = feature_kernels() if m <= _TABLE_MAX_PX else None
     if k is None:
         return _disc_sums_numpy(mask_u8, ys, xs, radii)
     table, totals = _tables(k, radii, m)
@@ -279,15 +303,32 @@ def contour_disc_fractions(
             f"contour points must lie inside the {m.shape} mask, got u in [{pts[:, 0].min()}, "
             f"{pts[:, 0].max()}], v in [{pts[:, 1].min()}, {pts[:, 1].max()}]"
         )
+    return disc_fractions_at(m, pts, radii)
+
+
+def disc_fractions_at(
+    mask: np.ndarray, pts: np.ndarray, radii: np.ndarray, kernels: SimpleNamespace | None = None
+) -> np.ndarray:
+    """:func:`contour_disc_fractions` of arguments already checked, (U, n) float64 in [0, 1].
+
+    Args:
+        mask: (H, W) bool or 0/1 uint8 hand mask.
+        pts: (n, 2) int64 contour points (u, v) inside the mask, n >= 1.
+        radii: (U,) float64 radii in (0, :data:`MAX_DISC_RADIUS_PX`], at most 256.
+        kernels: :func:`feature_kernels` when the caller has them (looked up otherwise).
+    """
+    m = mask
     # The window around the contour with the largest disc as margin, clipped to the frame, padded with
     # one not-hand pixel; the outward normal comes from the gradient of the lightly smoothed window.
-    margin = int(np.ceil(radii.max())) + 2
+    r_max = float(radii.max())
+    margin = int(np.ceil(r_max)) + 2
     h, w = m.shape
-    c0, r0 = max(int(pts[:, 0].min()) - margin, 0), max(int(pts[:, 1].min()) - margin, 0)
-    c1, r1 = min(int(pts[:, 0].max()) + margin + 1, w), min(int(pts[:, 1].max()) + margin + 1, h)
+    (u_lo, v_lo), (u_hi, v_hi) = pts.min(axis=0).tolist(), pts.max(axis=0).tolist()
+    c0, r0 = max(u_lo - margin, 0), max(v_lo - margin, 0)
+    c1, r1 = min(u_hi + margin + 1, w), min(v_hi + margin + 1, h)
     # Disc sums at the distinct corners, in the window padded so that every disc lies inside it
     # (outside the frame counts as not-hand).
-    m_px = int(np.ceil(radii.max() + 0.5))
+    m_px = int(np.ceil(r_max + 0.5))
     pad = m_px + 1
     big = np.zeros((r1 - r0 + 2 + 2 * pad, c1 - c0 + 2 + 2 * pad), np.uint8)
     sub_u8 = big[pad:-pad, pad:-pad]
@@ -298,23 +339,18 @@ def contour_disc_fractions(
     gu = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
     gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
     norm = np.hypot(gu, gv)
+    k = None
+    if m_px <= _TABLE_MAX_PX:
+        k = kernels if kernels is not None else feature_kernels()
+    if k is not None:
+        # The samples, then the disc sums along the rows or the columns (one compiled call).
+        out = np.empty((radii.size, pts.shape[0]))
+        k.window_fractions(big, u, v, gu, gv, norm, pad, *_tables(k, radii, m_px), out)
+        return out
     scale = np.divide(0.5, norm, out=np.zeros_like(norm), where=norm > 1e-6)
     # The mask gradient points into the hand, so the outward half-pixel step is against it.
     iu, iv, w00, w10, w01, w11 = _bilinear_weights(u - gu * scale, v - gv * scale)
     ww = big.shape[1]
-    k = _table_kernels() if m_px <= _TABLE_MAX_PX else None
-    if k is not None:
-        # Rows or columns, whichever cross fewer edges of the mask (the sums are the same).
-        along_rows, along_cols = k.edge_counts(big)
-        flip = along_cols < along_rows
-        img = np.ascontiguousarray(big.T) if flip else big
-        nxt = np.empty((img.shape[0], img.shape[1] + 1), np.int32)
-        k.row_transitions(img, nxt)
-        out = np.empty((radii.size, pts.shape[0]))
-        slot = np.full(big.size, -1, np.int32)
-        weights = np.stack([w00, w10, w01, w11])
-        k.disc_fractions(img, nxt, iu + pad, iv + pad, weights, *_tables(k, radii, m_px), slot, flip, out)
-        return out
     corners = np.stack([iv * ww + iu, iv * ww + iu + 1, (iv + 1) * ww + iu, (iv + 1) * ww + iu + 1])
     corners += pad * ww + pad
     # A corner of weight 0 adds 0 whatever its disc sum: those are not evaluated.
@@ -341,9 +377,20 @@ def curvature_features(fractions: npt.ArrayLike, n_bins: int = 11) -> np.ndarray
         raise InvalidInputError(f"fractions must be a 2-D (U, n) array, got shape {f.shape}")
     if not np.all(np.isfinite(f)):
         raise InvalidInputError("fractions must be finite, got NaN or inf")
-    n_bins = check_int(n_bins, "n_bins", 2, MAX_N_BINS)
+    return curvature_histogram(f, check_int(n_bins, "n_bins", 2, MAX_N_BINS))
+
+
+def curvature_histogram(f: np.ndarray, n_bins: int, kernels: SimpleNamespace | None = None) -> np.ndarray:
+    """:func:`curvature_features` of arguments already checked: (U, n) finite float64 → (U, n_bins).
+
+    ``kernels``: :func:`feature_kernels` when the caller has them (looked up otherwise).
+    """
     out = np.zeros((f.shape[0], n_bins))
     if f.shape[1] == 0:
+        return out
+    k = kernels if kernels is not None else feature_kernels()
+    if k is not None:
+        k.fraction_histogram(f, n_bins, out)
         return out
     b = np.clip(np.ceil(f * n_bins), 1, n_bins).astype(np.int64)
     b += np.arange(-1, f.shape[0] * n_bins - 1, n_bins)[:, None]  # radius u counts in row u

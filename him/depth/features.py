@@ -53,6 +53,9 @@ from him.depth.curvature import (
     MAX_N_BINS,
     contour_disc_fractions,
     curvature_features,
+    curvature_histogram,
+    disc_fractions_at,
+    feature_kernels,
     metric_radius_px,
 )
 from him.depth.segment import HandSegmentation, SegmentationParams, segment_hand
@@ -235,6 +238,13 @@ def distance_features(
         raise InvalidInputError(f"center must be two numbers (u, v), got {center!r}") from None
     if not (np.isfinite(cu) and np.isfinite(cv)):
         raise InvalidInputError(f"center must be finite, got {center!r}")
+    return _distance(pts, cu, cv, n_sectors, alignment, feature_kernels())
+
+
+def _distance(
+    pts: np.ndarray, cu: float, cv: float, n_sectors: int, alignment: str, kernels: object
+) -> np.ndarray:
+    """:func:`distance_features` of checked arguments: ``pts`` (n, 2) float64 or int64 (u, v)."""
     out = np.zeros(n_sectors)
     du, dv = pts[:, 0] - cu, pts[:, 1] - cv
     d = np.hypot(du, dv)
@@ -244,6 +254,9 @@ def distance_features(
     width = 2 * np.pi / n_sectors
     if alignment == "max":
         theta = theta - theta[int(np.argmax(d))] + width / 2
+    if kernels is not None:
+        kernels.sector_maxima(theta, d, width, out)
+        return out
     q = np.floor(np.mod(theta, 2 * np.pi) / width).astype(np.int64) % n_sectors
     np.maximum.at(out, q, d)
     return out / d.max()
@@ -281,7 +294,8 @@ def kinect_features(
         reason = f"hand contour has {contour.shape[0]} points, fewer than 8"
         logger.debug("kinect features failed: %s", reason)
         return KinectFeatures(zeros, False, reason, seg)
-    radii_px = metric_radius_px(p.radii_m, seg.depth_hand_m, intrinsics.fx)
+    # metric_radius_px of checked values: the params' radii, a positive depth and focal length.
+    radii_px = np.array(p.radii_m) * float(intrinsics.fx) / float(seg.depth_hand_m)
     if radii_px.max() > MAX_DISC_RADIUS_PX:
         reason = (
             f"the largest curvature disc, {max(p.radii_m):g} m at {seg.depth_hand_m:.3f} m with fx = "
@@ -289,9 +303,12 @@ def kinect_features(
         )
         logger.debug("kinect features failed: %s", reason)
         return KinectFeatures(zeros, False, reason, seg)
-    dist = distance_features(contour, seg.center, p.n_sectors, p.alignment)
-    curv = curvature_features(contour_disc_fractions(seg.mask, contour, radii_px), p.n_bins)
-    return KinectFeatures(np.concatenate([dist, curv.ravel()]), True, "", seg)
+    k = feature_kernels()
+    vector = np.empty(p.n_features)
+    vector[: p.n_sectors] = _distance(contour, *seg.center, p.n_sectors, p.alignment, k)
+    curv = curvature_histogram(disc_fractions_at(seg.mask, contour, radii_px, k), p.n_bins, k)
+    vector[p.n_sectors :] = curv.ravel()
+    return KinectFeatures(vector, True, "", seg)
 
 
 def kinect_features_batch(

@@ -55,6 +55,7 @@ from him.depth import _segment_fast as _fast
 from him.depth._checks import check_int, check_real
 from him.depth.camera import CameraIntrinsics, check_intrinsics
 from him.depth.color import SKIN_CB_RANGE, SKIN_CR_RANGE, SKIN_MIN_CHROMA, check_range, skin_ycbcr
+from him.depth.palm import palm_circle
 from him.depth.plausibility import (
     HAND_AREA_M2,
     MAX_FILL_FRACTION,
@@ -153,6 +154,14 @@ def _default_params() -> SegmentationParams:
     return SegmentationParams()  # frozen: one instance serves every call
 
 
+@functools.lru_cache(maxsize=_MAX_SMOOTHING_PX)
+def _ellipse(k: int) -> np.ndarray:
+    """The elliptical ``k × k`` structuring element of the open/close (read-only, shared)."""
+    e = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+    e.flags.writeable = False
+    return e
+
+
 class HandSegmentation(NamedTuple):
     """Result of :func:`segment_hand`.
 
@@ -200,7 +209,7 @@ def as_depth_m(depth: npt.ArrayLike) -> np.ndarray:
     if d.size == 0:
         raise InvalidInputError(f"depth must have at least one pixel, got shape {d.shape}")
     if d.dtype == np.uint16:
-        return d.astype(np.float32) * np.float32(1e-3)
+        return np.multiply(d, np.float32(1e-3), dtype=np.float32)
     if d.dtype.kind == "f":
         with np.errstate(over="ignore", invalid="ignore"):
             out = d.astype(np.float32)
@@ -247,9 +256,14 @@ def skin_mask(
     if k % 2 == 0:
         raise InvalidInputError(f"smoothing_px must be an odd integer in [1, {_MAX_SMOOTHING_PX}], got {k!r}")
     lim = (*check_range(cr_range, "cr_range"), *check_range(cb_range, "cb_range"))
-    m255 = _fast.skin_u8(c, (*lim, check_real(min_chroma, "min_chroma", 0.0, 128.0) ** 2)) if c.size else None
+    return _skin(c, (*lim, check_real(min_chroma, "min_chroma", 0.0, 128.0)), k)
+
+
+def _skin(c: np.ndarray, lim: tuple[float, float, float, float, float], k: int) -> np.ndarray:
+    """:func:`skin_mask` of checked values: ``lim`` = Cr low, high, Cb low, high, min_chroma."""
+    m255 = _fast.skin_u8(c, (*lim[:4], lim[4] ** 2)) if c.size else None
     if m255 is None:
-        m255 = skin_ycbcr(c, cr_range, cb_range, min_chroma).astype(np.uint8) * 255
+        m255 = skin_ycbcr(c, lim[:2], lim[2:4], lim[4]).astype(np.uint8) * 255
     if k > 1 and m255.size:
         fast = _fast.skin_median(m255, k)
         return fast if fast is not None else cv2.medianBlur(m255, k) > 127
@@ -273,13 +287,19 @@ def depth_mask(
     z = as_depth_m(depth_m)
     t = check_real(threshold_m, "threshold_m", 0, 10, lo_open=True)
     k = check_int(near_outliers_px, "near_outliers_px", 0, 10**9)
-    valid = z > 0
     w = None
     if within is not None:
         w = np.asarray(within)
         if w.shape != z.shape:
             raise InvalidInputError(f"within must have the depth's shape {z.shape}, got {w.shape}")
         w = w if w.dtype == bool else w.astype(bool)
+    return _depth_mask(z, z > 0, t, k, w)
+
+
+def _depth_mask(
+    z: np.ndarray, valid: np.ndarray, t: float, k: int, w: np.ndarray | None
+) -> tuple[np.ndarray, float]:
+    """:func:`depth_mask` of checked values: float32 ``z``, ``valid = z > 0``, bool ``w`` or None."""
     v = _fast.kth_smallest(z, w, k)
     if v is None:
         zr = z[valid if w is None else valid & w]
@@ -299,21 +319,6 @@ def _largest_component(mask_u8: np.ndarray) -> tuple[np.ndarray, int]:
         return np.zeros(mask_u8.shape, dtype=bool), 0
     best = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
     return labels == best, int(stats[best, cv2.CC_STAT_AREA])
-
-
-def _hill_climb(dist: np.ndarray, start: tuple[int, int], step: int = 2) -> tuple[int, int]:
-    """Move from ``start = (row, col)`` to a local maximum of ``dist`` (windows of ± ``step``)."""
-    h, w = dist.shape
-    r, c = start
-    for _ in range(h + w):
-        r0, c0 = max(r - step, 0), max(c - step, 0)
-        win = dist[r0 : r + step + 1, c0 : c + step + 1]
-        k = int(np.argmax(win))
-        rr, cc = r0 + k // win.shape[1], c0 + k % win.shape[1]
-        if dist[rr, cc] <= dist[r, c]:
-            break
-        r, c = rr, cc
-    return r, c
 
 
 def segment_hand(
@@ -349,22 +354,20 @@ def segment_hand(
         raise InvalidInputError(f"intrinsics are for an image of shape {intrinsics.shape}, depth has {shape}")
     skin = None
     if rgb is not None:
-        skin = skin_mask(
-            _check_rgb(rgb, shape),
-            p.skin_cr_range,
-            p.smoothing_px,
-            cb_range=p.skin_cb_range,
-            min_chroma=p.skin_min_chroma,
-        )
-    if not (z > 0).any():
+        lim = (*p.skin_cr_range, *p.skin_cb_range, p.skin_min_chroma)
+        skin = _skin(_check_rgb(rgb, shape), lim, p.smoothing_px)
+    valid = z > 0
+    if not valid.any():
         return _invalid(shape, "no valid depth pixels (all 0 = no reading)")
-    if skin is not None and not (skin & (z > 0)).any():
+    if skin is not None and not (skin & valid).any():
         return _invalid(shape, "no skin pixels (Cr, Cb and chroma in range) with a valid depth")
-    near, v_near = depth_mask(z, p.depth_threshold_m, p.near_outliers_px, within=skin)
-    m = near if skin is None else near & skin
-    m_u8 = m.astype(np.uint8)
+    fast = _fast.near_mask(z, skin, p.near_outliers_px, p.depth_threshold_m)
+    if fast is None:
+        near, v_near = _depth_mask(z, valid, p.depth_threshold_m, p.near_outliers_px, skin)
+        fast = (near if skin is None else near & skin).view(np.uint8), v_near
+    m_u8, v_near = fast
     if p.smoothing_px > 1:
-        kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (p.smoothing_px, p.smoothing_px))
+        kernel = _ellipse(p.smoothing_px)
         m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_OPEN, kernel)
         m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_CLOSE, kernel)
     hand, area = _largest_component(m_u8)
@@ -389,21 +392,7 @@ def segment_hand(
     )
     if reason:
         return _invalid(shape, reason, v_near)
-    hand_u8 = hand.view(np.uint8)
     # At most the frame's size: a wider Gaussian is flat over the frame (and costs more).
     sigma_px = min(max(p.density_sigma_m * intrinsics.fx / z_hand, 0.5), float(max(shape)))
-    fast = _fast.density_start(hand, hand_u8, sigma_px, p.template_threshold)
-    if fast is not None:
-        r, c, d = fast
-        return HandSegmentation(hand, (float(c), float(r)), max(d - 0.5, 0.5), v_near, z_hand, True, "")
-    density = cv2.GaussianBlur(hand_u8.astype(np.float32), (0, 0), sigma_px, borderType=cv2.BORDER_CONSTANT)
-    m_max = float(density[hand].max())
-    template = hand & (density >= p.template_threshold * m_max)
-    rows, cols = np.nonzero(template)
-    vv, uu = np.nonzero(hand)
-    cy, cx = vv.mean(), uu.mean()
-    k = int(np.argmin((rows - cy) ** 2 + (cols - cx) ** 2))
-    dist = cv2.distanceTransform(np.pad(hand_u8, 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
-    r, c = _hill_climb(dist, (int(rows[k]), int(cols[k])))
-    radius = max(float(dist[r, c]) - 0.5, 0.5)
-    return HandSegmentation(hand, (float(c), float(r)), radius, v_near, z_hand, True, "")
+    center, radius = palm_circle(hand, sigma_px, p.template_threshold)
+    return HandSegmentation(hand, center, radius, v_near, z_hand, True, "")

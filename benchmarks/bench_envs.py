@@ -170,6 +170,7 @@ def speed(env_id: str, hand: str, steps: int) -> None:
     timers.wrap(SimulatedSubject, "read", "subject")
     timers.wrap(GripExpert, "act", "expert")
     timers.wrap(FingertipIK, "step", "expert's IK", within="expert")
+    timers.wrap(FingertipIK, "step_unchecked", "expert's IK", within="expert")
     timers.wrap(ManipulationTask, "step", "task step")
     timers.wrap(ManipulationTask, "step_normalised", "task step")
     n = max(steps // 2, 10)

@@ -18,6 +18,7 @@ import numpy as np
 
 from him._validation import format_choices
 from him.errors import InvalidInputError
+from teleop.manip import _grip_kernels
 from teleop.manip.grip import GripPlan, grip_plan
 from teleop.manip.objects import OBJECT_BODY
 from teleop.manip.scene import palm_matrix
@@ -78,16 +79,14 @@ class GripSetup:
         anchored to (default: the demonstrated one).
         """
         k = min(max(int(k), 0), len(self.expert_plain) - 1)
-        d = ik.configuration.data
-        r_palm = d.xmat[self._ik_palm].reshape(3, 3)
-        r_tip = d.xmat[self._ik_tip_bodies].reshape(-1, 3, 3)
-        off = np.einsum("ji,njk,nk->ni", r_palm, r_tip, self._pad_offsets)
-        plain = self.expert_plain[k] - off
         g = self.grip
-        c = self._demo_pose[k, :3] if centre is None else centre
-        grip = c + g.rho[k][:, None] * g.dirs[k]
-        w = g.near[k][:, None]
-        return plain + w * (grip - plain)
+        c = self._demo_pose[k, :3] if centre is None else np.asarray(centre, dtype=float)
+        out = np.empty((len(self._pad_offsets), 3))
+        _grip_kernels.kernels().pad_targets_into(
+            ik.configuration.data.xmat, self._ik_palm, self._ik_tip_bodies, self._pad_offsets,
+            self.expert_plain[k], c, c, 0.0, False, g.rho[k], g.dirs[k], g.near[k], out,
+        )  # fmt: skip
+        return out
 
     def _check_reach(self) -> None:
         h, demo = self.ik_hand, self.demo

@@ -244,6 +244,7 @@ class FingertipIK:
                 dt=self.dt,
             )
         self.backend = "mink" if self._fast is None else "fast"
+        self._all_tips = np.ones(len(self.tip_sites), dtype=bool)
 
     # -- set-up helpers ----------------------------------------------------------------------------
     def _default_rest(self) -> np.ndarray:
@@ -394,6 +395,20 @@ class FingertipIK:
         ok = self._tick(tgt, active)
         err = self._errors(tgt, active)
         return IKResult(self.q, err, int(ok), ok and bool(err.max() <= self.tol))
+
+    def step_unchecked(self, targets: np.ndarray) -> np.ndarray:
+        """:meth:`step` for a caller whose targets are known good, without its checks and errors.
+
+        Args:
+            targets: (n_tips, 3) C-ordered float64 palm-frame positions in metres, finite, in
+                ``tip_sites`` order (every tip targeted); not checked.
+
+        Returns:
+            The configuration after the tick, (nq,) copy (unchanged, with :meth:`step`'s warning, if the
+            QP failed).
+        """
+        self._tick(targets, self._all_tips)
+        return self.configuration.data.qpos.copy()
 
     def solve(
         self,

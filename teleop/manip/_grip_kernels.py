@@ -18,15 +18,14 @@ functions run as plain Python, with the same results. :func:`kernels` returns th
 
 from __future__ import annotations
 
-import logging
 import math
 from types import SimpleNamespace
 
 import numpy as np
 
-__all__ = ["align_into", "kernels", "pad_targets_into", "press_ctrl_into"]
+from teleop.manip.kernels import jit_or_plain
 
-log = logging.getLogger(__name__)
+__all__ = ["align_into", "kernels", "pad_targets_into", "press_ctrl_into"]
 
 
 def pad_targets_into(
@@ -197,18 +196,5 @@ def kernels() -> SimpleNamespace:
     """
     global _compiled
     if _compiled is None:
-        try:
-            import numba
-        except ImportError:  # pragma: no cover - numba is a dependency; the plain functions still work
-            log.warning("numba is not installed: the grip expert's arithmetic runs as plain Python (slow)")
-            _compiled = SimpleNamespace(**{f.__name__: f for f in _FUNCTIONS})
-            return _compiled
-        out = {}
-        for f in _FUNCTIONS:
-            try:
-                out[f.__name__] = numba.njit(cache=True, nogil=True)(f)
-            except RuntimeError as exc:  # no writable cache folder
-                log.debug("numba cache unavailable (%s); compiling %s without it", exc, f.__name__)
-                out[f.__name__] = numba.njit(cache=False, nogil=True)(f)
-        _compiled = SimpleNamespace(**out)
+        _compiled = jit_or_plain(_FUNCTIONS, "the grip expert's arithmetic")
     return _compiled

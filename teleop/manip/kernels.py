@@ -33,6 +33,7 @@ __all__ = [
     "FAILURES",
     "UNSOUND",
     "clip_ctrl",
+    "jit_or_plain",
     "kernels",
     "normalised_ctrl",
     "normalised_into",
@@ -310,6 +311,25 @@ _FUNCTIONS = (clip_ctrl, normalised_ctrl, normalised_into, tick_state, observe)
 _compiled: SimpleNamespace | None = None
 
 
+def jit_or_plain(functions: tuple, what: str) -> SimpleNamespace:
+    """``functions`` by name as ``numba.njit(cache=True, nogil=True)`` dispatchers, or the plain functions
+    (with a warning naming ``what``) without numba. The module's own functions stay plain Python, so
+    tests can compare the two."""
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is a dependency; the plain functions still work
+        log.warning("numba is not installed: %s runs as plain Python (slow)", what)
+        return SimpleNamespace(**{f.__name__: f for f in functions})
+    out = {}
+    for f in functions:
+        try:
+            out[f.__name__] = numba.njit(cache=True, nogil=True)(f)
+        except RuntimeError as exc:  # no writable cache folder
+            log.debug("numba cache unavailable (%s); compiling %s without it", exc, f.__name__)
+            out[f.__name__] = numba.njit(cache=False, nogil=True)(f)
+    return SimpleNamespace(**out)
+
+
 def kernels() -> SimpleNamespace:
     """The functions of this module by name, compiled with numba (plain Python without it).
 
@@ -318,18 +338,5 @@ def kernels() -> SimpleNamespace:
     """
     global _compiled
     if _compiled is None:
-        try:
-            import numba
-        except ImportError:  # pragma: no cover - numba is a dependency; the plain functions still work
-            log.warning("numba is not installed: the control-tick arithmetic runs as plain Python (slow)")
-            _compiled = SimpleNamespace(**{f.__name__: f for f in _FUNCTIONS})
-            return _compiled
-        out = {}
-        for f in _FUNCTIONS:
-            try:
-                out[f.__name__] = numba.njit(cache=True, nogil=True)(f)
-            except RuntimeError as exc:  # no writable cache folder
-                log.debug("numba cache unavailable (%s); compiling %s without it", exc, f.__name__)
-                out[f.__name__] = numba.njit(cache=False, nogil=True)(f)
-        _compiled = SimpleNamespace(**out)
+        _compiled = jit_or_plain(_FUNCTIONS, "the control-tick arithmetic")
     return _compiled

@@ -185,11 +185,9 @@ class PrimitiveExecutor:
         if self._running is not None:
             task = self._current[0]
             out.append(self._report(aborted=task.t < task.duration - 1e-9))
-        old = self._current[0]
-        qpos, qvel, ctrl = (x.copy() for x in old.hand_state())
+        qpos, qvel, ctrl = self._current[0].hand_state()
         task, expert, rest = self._entry(motion)
-        task.reset(self._rng)
-        task.set_hand_state(qpos, qvel, ctrl)
+        task.reset(self._rng, hand_state=(qpos, qvel, ctrl))
         expert.reset()
         self.scene, self._running, self._start_s = motion, motion, float(t)
         self._ctrl, self._target_rest = ctrl, rest

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from teleop.manip.success import SuccessReport, evaluate
+from teleop.manip.success import SuccessReport, evaluate, evaluate_before_grip
 
 __all__ = ["Outcome"]
 
@@ -23,7 +23,21 @@ class Outcome:
         return self._now_failed
 
     def success(self) -> SuccessReport:
-        """The object-centred criterion on the history since the last reset (:mod:`teleop.manip.success`)."""
+        """The object-centred criterion on the history since the last reset (:mod:`teleop.manip.success`).
+
+        Before the grasp time (a primitive aborted early) the report follows from the first and last
+        rows alone (:func:`~teleop.manip.success.evaluate_before_grip`, the same values).
+        """
+        n, t_grip = self._n_hist, self.demo.t_grip
+        if n and self._history[n - 1, 0] < t_grip:  # no tick in the grip window yet (times increase)
+            h = self._history
+            value = (h[0, 4], h[n - 1, 4]) if self._jointed else None
+            k = min(round(float(h[n - 1, 0]) / self.control_dt), len(self._demo_t) - 1)
+            demo_value = None if self._demo_value is None else (self._demo_value[0], self._demo_value[k])
+            return evaluate_before_grip(
+                self.motion.name, value, demo_value, failure=self._failure,
+                max_penetration=float(self._extremes[1]),
+            )  # fmt: skip
         h = self._history[: self._n_hist]
         t = h[:, 0].copy()
         k = np.minimum(np.round(t / self.control_dt).astype(int), len(self._demo_t) - 1)

@@ -64,6 +64,7 @@ __all__ = [
     "SuccessReport",
     "cosine",
     "evaluate",
+    "evaluate_before_grip",
     "gain",
 ]
 
@@ -210,3 +211,45 @@ def evaluate(
             and (kind == "turn" or follows >= SUCCESS_STEP_GAIN)
         )
     return SuccessReport(bool(ok and failure is None), progress, failure, metrics)
+
+
+def evaluate_before_grip(
+    motion: str,
+    value: tuple[float, float] | None,
+    demo_value: tuple[float, float] | None,
+    *,
+    failure: str | None,
+    max_penetration: float,
+) -> SuccessReport:
+    """:func:`evaluate` of a non-empty history whose ticks all precede the grip window, without it.
+
+    With no tick in the window every windowed measure is that of empty series (0), and only a step's
+    progress and travel, from the first and last ticks, remain: the values :func:`evaluate` returns.
+
+    Args:
+        motion: the motion name.
+        value: the object's joint value at the first and the last tick, ``None`` for a free object.
+        demo_value: the demonstrated joint value at those ticks (``None`` for a free object).
+        failure: the first failure seen, or ``None``. ``max_penetration``: deepest contact seen, m.
+    """
+    kind = KINDS[motion]
+    metrics: dict[str, float] = {"max_penetration_mm": 1e3 * max_penetration, "max_error_mm": 0.0}
+    if kind == "hold":
+        metrics["held_fraction"] = 0.0
+        return SuccessReport(False, 0.0, failure, metrics)
+    if kind == "carry":
+        metrics.update(gain=0.0, shape=0.0, travel_mm=0.0, target_mm=0.0)
+        return SuccessReport(False, 0.0, failure, metrics)
+    if value is None or demo_value is None:  # pragma: no cover - jointed objects only
+        raise ValueError(f"motion {motion!r} needs the object's joint value")
+    unit, name = (1e3, "mm") if motion == "linear_step" else (np.rad2deg(1.0), "deg")
+    label = "travel" if motion == "linear_step" else "turned"
+    metrics["gain"] = metrics["shape"] = 0.0
+    if kind == "turn":
+        metrics[f"{label}_{name}"] = metrics[f"target_{name}"] = 0.0
+        return SuccessReport(False, 0.0, failure, metrics)
+    a, b = value[1] - value[0], demo_value[1] - demo_value[0]
+    g = float(a / b) if b != 0 else 0.0
+    metrics[f"{label}_{name}"] = unit * float(a)
+    metrics[f"target_{name}"] = unit * float(b)
+    return SuccessReport(False, float(np.clip(g, 0.0, 1.0)), failure, metrics)

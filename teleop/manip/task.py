@@ -58,6 +58,7 @@ __all__ = ["ANGLE_NOISE", "JOINT_NOISE", "POS_NOISE", "REACH_TOL", "Manipulation
 JOINT_NOISE = 0.02
 POS_NOISE = 0.001
 ANGLE_NOISE = np.deg2rad(3.0)
+_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
 def _check_motion(motion: object) -> Motion:
@@ -154,6 +155,7 @@ class ManipulationTask(GripSetup, Tick, Outcome):
         self.model: mujoco.MjModel = self.hand.model
         self.data: mujoco.MjData = self.hand.data
         self._check_reach()
+        self._initial_state: np.ndarray | None = None
         self._layout()
         self.reset()
 
@@ -191,24 +193,40 @@ class ManipulationTask(GripSetup, Tick, Outcome):
         self._views()
 
     # -- episode -----------------------------------------------------------------------------------
-    def reset(self, rng: np.random.Generator | None = None) -> None:
+    def reset(
+        self,
+        rng: np.random.Generator | None = None,
+        hand_state: tuple[npt.ArrayLike, npt.ArrayLike, npt.ArrayLike] | None = None,
+    ) -> None:
         """t = 0, hand at rest, object at its start pose (module docstring for the randomisation).
 
+        Args:
+            rng: the randomisation's generator, or None for the nominal start.
+            hand_state: ``(qpos, qvel, ctrl)`` of :meth:`hand_state` (a task on the same hand) to put
+                the hand in instead of the rest: the state of ``reset(rng)`` then
+                ``set_hand_state(*hand_state)``, the same draws from ``rng``, with one forward pass.
+
         Raises:
-            InvalidInputError: ``rng`` is neither ``None`` nor a ``numpy.random.Generator``.
+            InvalidInputError: ``rng`` is neither ``None`` nor a ``numpy.random.Generator``, or a
+                ``hand_state`` of wrong shapes or with non-finite values.
         """
         if rng is not None and not isinstance(rng, np.random.Generator):
             raise InvalidInputError(f"rng must be a numpy.random.Generator or None, got {type(rng).__name__}")
+        carried = None if hand_state is None else self._check_hand_state(*hand_state)
         m, d, h = self.model, self.data, self.hand
-        mujoco.mj_resetData(m, d)
+        self._reset_data()
         q = h.rest_q.copy()
         if rng is not None:
             q[self._qadr] += rng.normal(0.0, JOINT_NOISE, self.n_joints)
-        q[self._qadr] = np.clip(
-            q[self._qadr], h.joint_range[: self.n_joints, 0], h.joint_range[: self.n_joints, 1]
-        )
-        d.qpos[: self._nq] = q[: self._nq]
-        d.ctrl[self._act] = np.clip(h.ctrl_from_q(q), self.ctrl_low, self.ctrl_high)
+        if carried is None:
+            q[self._qadr] = np.clip(
+                q[self._qadr], h.joint_range[: self.n_joints, 0], h.joint_range[: self.n_joints, 1]
+            )
+            d.qpos[: self._nq] = q[: self._nq]
+            d.ctrl[self._act] = np.clip(h.ctrl_from_q(q), self.ctrl_low, self.ctrl_high)
+        else:  # the hand's part of the rest state would be overwritten: only its draws are made
+            d.qpos[: self._nq], d.qvel[: self._nv] = carried[0], carried[1]
+            d.ctrl[self._act] = np.clip(carried[2], self.ctrl_low, self.ctrl_high)
         plan = self.object_plan
         if plan.kind == "free":
             pos, quat = m.body_pos[self._body].copy(), m.body_quat[self._body].copy()
@@ -302,6 +320,17 @@ class ManipulationTask(GripSetup, Tick, Outcome):
         Raises:
             InvalidInputError: wrong shapes or non-finite values.
         """
+        parts = self._check_hand_state(qpos, qvel, ctrl)
+        d = self.data
+        d.qpos[: self._nq], d.qvel[: self._nv] = parts[0], parts[1]
+        d.ctrl[self._act] = np.clip(parts[2], self.ctrl_low, self.ctrl_high)
+        mujoco.mj_forward(self.model, d)
+        self._refresh()
+
+    def _check_hand_state(
+        self, qpos: npt.ArrayLike, qvel: npt.ArrayLike, ctrl: npt.ArrayLike
+    ) -> list[np.ndarray]:
+        """The arrays of a hand state of :meth:`hand_state`'s shapes, checked finite."""
         parts = []
         for name, v, n in (("qpos", qpos, self._nq), ("qvel", qvel, self._nv), ("ctrl", ctrl, self.n_act)):
             a = as_float_array(v, name)
@@ -310,8 +339,16 @@ class ManipulationTask(GripSetup, Tick, Outcome):
                     f"{name} must be ({n},) finite numbers (this hand's), got shape {a.shape}"
                 )
             parts.append(a)
-        d = self.data
-        d.qpos[: self._nq], d.qvel[: self._nv] = parts[0], parts[1]
-        d.ctrl[self._act] = np.clip(parts[2], self.ctrl_low, self.ctrl_high)
-        mujoco.mj_forward(self.model, d)
-        self._refresh()
+        return parts
+
+    def _reset_data(self) -> None:
+        """The data's state as ``mj_resetData`` leaves it (its warnings cleared), from a copy of the
+        integration state taken at construction: the derived quantities are left to the forward pass."""
+        if self._initial_state is None:
+            scratch = mujoco.MjData(self.model)
+            mujoco.mj_resetData(self.model, scratch)
+            self._initial_state = np.empty(mujoco.mj_stateSize(self.model, _STATE))
+            mujoco.mj_getState(self.model, scratch, self._initial_state, _STATE)
+        mujoco.mj_setState(self.model, self.data, self._initial_state, _STATE)
+        self._warnings[:] = 0
+        self._warning_info[:] = 0

@@ -50,6 +50,7 @@ class Tick:
         self._normalised_into = compiled.normalised_into
         self._half_span = (self.ctrl_high - self.ctrl_low) / 2.0
         self._data_ctrl, self._eq_active, self._warnings = d.ctrl, d.eq_active, d.warning.number
+        self._warning_info = d.warning.lastinfo
         self._act_ids = np.array(self._act, dtype=np.int64)
         self._hold_ids = [int(e) for e in self._holds]
         self._qpos_at, self._qvel_at = _as_slice(self._qadr), _as_slice(self._dadr)

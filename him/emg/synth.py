@@ -47,6 +47,7 @@ import numpy.typing as npt
 from scipy import signal
 
 from him._validation import check_sampling_rate
+from him.emg import synth_kernels
 from him.emg.artefacts import add_contact_spikes, contact_spikes, motion_artefact
 from him.emg.electrodes import REFERENCE_GAIN
 from him.emg.muscles import MUSCLES, action_matrices, joint_effort, ring_gains
@@ -153,6 +154,10 @@ def activation_dynamics(
     u = np.asarray(demand, dtype=np.float64)
     a = np.empty_like(u)
     state = u[0].copy()
+    kern = synth_kernels.compiled()
+    if kern is not None and u.ndim == 2:
+        kern.activation_loop(np.ascontiguousarray(u), float(c_up), float(c_down), a)
+        return a
     for i in range(u.shape[0]):
         d = u[i] - state
         state += d * np.where(d > 0.0, c_up, c_down)
@@ -259,8 +264,8 @@ def _render(
     gains = _subject_gains(subject)
     mix = (gains * np.asarray(subject.channel_gains)[:, None]).astype(np.float32)
     scales = subject.spectral_scale * (0.88 + 0.27 * np.asarray(subject.muscle_spectral_shift))
-    shapers = [_shaping_sos(fs, round(float(s), 3)) for s in scales]
-    zi_src = [np.zeros((sos.shape[0], 2), dtype=np.float32) for sos in shapers]
+    shapers = _shapers(fs, tuple(round(float(s), 3) for s in scales))
+    zi_src = np.zeros((n_m, shapers.shape[1], 2), dtype=np.float32)
     band, band_gain = _sensor_band(fs)
     zi_band = np.zeros((band.shape[0], n_c, 2), dtype=np.float32)
     thermal_sd = np.float32(np.sqrt(12.0) * subject.thermal_noise_uV / band_gain)
@@ -288,11 +293,22 @@ def _render(
     )
     coef = coef.astype(np.float32)  # (C, 2 (1 + N_WANDER)): sine then cosine coefficients
     out = np.empty((n, n_c), dtype=np.int16)
+    kern = synth_kernels.compiled()
     for start in range(0, n, BLOCK_SAMPLES):
         m = min(BLOCK_SAMPLES, n - start)
         t = (start + np.arange(m)) / fs
         pos = np.minimum(t * fs_joints, k - 1)
         i0 = pos.astype(np.int64)
+        if kern is not None:  # the same arithmetic in three compiled passes (him.emg.synth_kernels)
+            w = (pos - i0).astype(np.float32)
+            src = rng.random((n_m, m), dtype=np.float32)
+            kern.shape_sources(src, shapers, zi_src, amp_t, slope_t, i0, w)
+            x = mix @ src  # (C, m)
+            kern.add_noise(x, rng.random((n_c, m), dtype=np.float32), thermal_sd, amp_t, slope_t, i0, w, n_m)
+            add_contact_spikes(x, start, spikes)
+            scale = np.float32(1.0 / SCALE_UV)
+            kern.band_quantise(x, band, zi_band, _mains(basis_hz, t, coef), scale, out, start)
+            continue
         env = np.take(slope_t, i0, axis=1)  # linear interpolation of envelopes and artefacts, (M + C, m)
         env *= (pos - i0).astype(np.float32)
         env += np.take(amp_t, i0, axis=1)
@@ -300,8 +316,8 @@ def _render(
         # are Gaussian to within the central limit theorem at a seventh of the cost of normal draws.
         src = rng.random((n_m, m), dtype=np.float32)
         src -= np.float32(0.5)
-        for j, sos in enumerate(shapers):
-            src[j], zi_src[j] = signal.sosfilt(sos, src[j], zi=zi_src[j])
+        for j, sos in enumerate(shapers):  # scipy takes writable sections only
+            src[j], zi_src[j] = signal.sosfilt(sos.copy(), src[j], zi=zi_src[j])
         src *= env[:n_m]
         x = mix @ src  # (C, m)
         noise = rng.random((n_c, m), dtype=np.float32)
@@ -311,13 +327,26 @@ def _render(
         x += env[n_m:]
         add_contact_spikes(x, start, spikes)
         x, zi_band = signal.sosfilt(band, x, axis=1, zi=zi_band)
-        ph = (2.0 * np.pi * np.outer(basis_hz, t)) % (2.0 * np.pi)
-        ph = ph.astype(np.float32)
-        x += coef @ np.concatenate([np.sin(ph), np.cos(ph)])
+        x += _mains(basis_hz, t, coef)
         x *= np.float32(1.0 / SCALE_UV)
         np.rint(x, out=x)
         np.clip(x, -32768, 32767, out=x)
         out[start : start + m] = x.T
+    return out
+
+
+def _mains(basis_hz: np.ndarray, t: np.ndarray, coef: np.ndarray) -> np.ndarray:
+    """(C, m) float32 mains and wander at times ``t``, s: ``coef`` (C, 2 B) weighs the sines, then cosines."""
+    ph = (2.0 * np.pi * np.outer(basis_hz, t)) % (2.0 * np.pi)
+    ph = ph.astype(np.float32)
+    return coef @ np.concatenate([np.sin(ph), np.cos(ph)])
+
+
+@functools.lru_cache(maxsize=64)
+def _shapers(fs: float, scales: tuple[float, ...]) -> np.ndarray:
+    """(M, S, 6) float32 shapers of :func:`_shaping_sos` for each muscle's spectral scale (read-only)."""
+    out = np.stack([_shaping_sos(fs, s) for s in scales])
+    out.flags.writeable = False
     return out
 
 

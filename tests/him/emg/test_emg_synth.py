@@ -245,3 +245,23 @@ def test_bad_subject_arguments_are_rejected(subject: SubjectModel) -> None:
     d["spectral_scale"] = 0.0
     with pytest.raises(InvalidInputError, match=r"spectral_scale must be > 0, got 0.0"):
         SubjectModel.from_dict(d)
+
+
+@pytest.mark.parametrize("seed, fs", [(0, 4000.0), (3, 2000.0), (5, 1000.0)])
+def test_compiled_synthesis_is_the_numpy_arithmetic_bit_for_bit(
+    seed: int, fs: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from him.emg import synth_kernels
+
+    if synth_kernels.compiled() is None:
+        pytest.skip("numba is not installed")
+    subject = SubjectModel.sample(seed, 11, difficulty="hard")
+    q = fixtures.motion_trajectory(seed % 10, np.random.default_rng(seed))
+    kw = {"rng": np.random.default_rng(seed), "fs": fs}
+    fast = synthesize_emg(q, NAMES, FS_J, subject, **kw)
+    monkeypatch.setattr(synth_kernels, "compiled", lambda: None)
+    kw["rng"] = np.random.default_rng(seed)
+    slow = synthesize_emg(q, NAMES, FS_J, subject, **kw)
+    assert np.abs(fast.counts).max() > 100  # a signal, not silence
+    assert fast.counts.tobytes() == slow.counts.tobytes()
+    assert fast.activation.tobytes() == slow.activation.tobytes()

@@ -21,10 +21,15 @@ vanishingly rare with real data, but the convention here is the paper's.)
   first level pairs the classes in node order (1st vs 2nd, 3rd vs 4th, …); winners are re-paired level by
   level in the same order; with an odd count the last class passes up unopposed, to the end of the next
   level. k−1 evaluations in ⌈log2 k⌉ levels.
+- :func:`dag_predict_lazy`, :func:`adag_predict_lazy`: the same graphs when each pair's decision values
+  come from a function asked only for the nodes a sample reaches (k−1 per sample, not k(k−1)/2), as
+  with one binary SVM per pair.
 """
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -34,15 +39,21 @@ from him.errors import InvalidInputError
 
 __all__ = [
     "GraphTrace",
+    "PairDecision",
     "adag_predict",
+    "adag_predict_lazy",
     "adag_trace",
     "dag_predict",
+    "dag_predict_lazy",
     "dag_trace",
     "n_classes_from_pairs",
     "ovo_vote",
     "pair_index_table",
     "pair_list",
 ]
+
+PairDecision = Callable[[int, np.ndarray], np.ndarray]
+"""``f(col, rows)``: the decision values (len(rows),) of pair column ``col`` for the samples ``rows``."""
 
 
 class GraphTrace(NamedTuple):
@@ -72,6 +83,14 @@ def pair_index_table(n_classes: int) -> np.ndarray:
     return table
 
 
+@functools.lru_cache(maxsize=32)
+def _table(n_classes: int) -> np.ndarray:
+    """:func:`pair_index_table`, built once per class count (read-only)."""
+    table = pair_index_table(n_classes)
+    table.flags.writeable = False
+    return table
+
+
 def n_classes_from_pairs(n_pairs: int) -> int:
     """k such that k(k−1)/2 == ``n_pairs``; raise if there is none."""
     k = round(float((1 + np.sqrt(1 + 8 * n_pairs)) / 2))
@@ -98,10 +117,31 @@ def _check_inputs(decision: npt.ArrayLike, order: npt.ArrayLike | None) -> tuple
     return d, o.astype(np.intp)
 
 
-def _node(d: np.ndarray, table: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Winners of the nodes (a, b): ``a`` and ``b`` are (n_samples, m) class indices."""
-    values = np.take_along_axis(d, table[a, b], axis=1)
+Fill = Callable[[np.ndarray, np.ndarray], None]
+
+
+def _node(d: np.ndarray, table: np.ndarray, a: np.ndarray, b: np.ndarray, fill: Fill | None) -> np.ndarray:
+    """Winners of the nodes (a, b): ``a`` and ``b`` are (n_samples, m) class indices; ``fill(d, cols)``,
+    if given, first computes the entries of ``d`` the nodes read."""
+    cols = table[a, b]
+    if fill is not None:
+        fill(d, cols)
+    values = np.take_along_axis(d, cols, axis=1)
     return np.where(values >= 0, np.minimum(a, b), np.maximum(a, b))
+
+
+def _filler(pair_decision: PairDecision) -> Fill:
+    """A ``fill`` for :func:`_node` that asks ``pair_decision`` for the entries still NaN, one call per
+    pair column, for the samples that reach it."""
+
+    def fill(d: np.ndarray, cols: np.ndarray) -> None:
+        rows, c = np.nonzero(np.isnan(np.take_along_axis(d, cols, axis=1)))
+        needed = cols[rows, c]
+        for col in np.unique(needed):
+            r = np.unique(rows[needed == col])
+            d[r, col] = pair_decision(int(col), r)
+
+    return fill
 
 
 def ovo_vote(decision: npt.ArrayLike) -> np.ndarray:
@@ -115,14 +155,27 @@ def ovo_vote(decision: npt.ArrayLike) -> np.ndarray:
     return np.argmax(votes, axis=1)
 
 
-def _dag(d: np.ndarray, order: np.ndarray, record: list | None) -> np.ndarray:
+def _winner(row: np.ndarray, table: np.ndarray, a: int, b: int) -> int:
+    """The winner of node (a, b) for one sample's decision values, as :func:`_node`."""
+    return min(a, b) if row[table[a, b]] >= 0 else max(a, b)
+
+
+def _dag(d: np.ndarray, order: np.ndarray, record: list | None, fill: Fill | None = None) -> np.ndarray:
     n, k = d.shape[0], order.size
-    table = pair_index_table(k)
+    table = _table(k)
+    if n == 1 and record is None and fill is None:  # one sample (a stream's window): plain integers
+        row, nodes, left, right = d[0], order.tolist(), 0, k - 1
+        for _ in range(k - 1):
+            if _winner(row, table, nodes[left], nodes[right]) == nodes[left]:
+                right -= 1
+            else:
+                left += 1
+        return order[left : left + 1].copy()
     left = np.zeros(n, dtype=np.intp)
     right = np.full(n, k - 1, dtype=np.intp)
     for _ in range(k - 1):
         a, b = order[left], order[right]
-        w = _node(d, table, a[:, None], b[:, None])[:, 0]
+        w = _node(d, table, a[:, None], b[:, None], fill)[:, 0]
         if record is not None:
             record.append((a, b, w))
         first_won = w == a
@@ -131,14 +184,21 @@ def _dag(d: np.ndarray, order: np.ndarray, record: list | None) -> np.ndarray:
     return order[left]
 
 
-def _adag(d: np.ndarray, order: np.ndarray, record: list | None) -> np.ndarray:
+def _adag(d: np.ndarray, order: np.ndarray, record: list | None, fill: Fill | None = None) -> np.ndarray:
     n, k = d.shape[0], order.size
-    table = pair_index_table(k)
+    table = _table(k)
+    if n == 1 and record is None and fill is None:
+        row, nodes = d[0], order.tolist()
+        while len(nodes) > 1:
+            m = len(nodes)
+            w = [_winner(row, table, nodes[c], nodes[c + 1]) for c in range(0, m - 1, 2)]
+            nodes = w + nodes[m - 1 :] if m % 2 else w
+        return np.array(nodes, dtype=order.dtype)
     alive = np.broadcast_to(order, (n, k))
     while alive.shape[1] > 1:
         m = alive.shape[1]
         a, b = alive[:, 0 : m - 1 : 2], alive[:, 1:m:2]
-        w = _node(d, table, a, b)
+        w = _node(d, table, a, b, fill)
         if record is not None:
             record.extend((a[:, c], b[:, c], w[:, c]) for c in range(w.shape[1]))
         alive = np.concatenate([w, alive[:, m - 1 :]], axis=1) if m % 2 else w
@@ -176,3 +236,29 @@ def dag_trace(decision: npt.ArrayLike, order: npt.ArrayLike | None = None) -> Gr
 def adag_trace(decision: npt.ArrayLike, order: npt.ArrayLike | None = None) -> GraphTrace:
     """:func:`adag_predict` with the evaluated nodes of every sample, level by level (k−1 of them)."""
     return _trace(_adag, decision, order)
+
+
+def _lazy(run, pair_decision: PairDecision, n_samples: int, n_classes: int, order: npt.ArrayLike | None):
+    n_pairs = n_classes * (n_classes - 1) // 2
+    if isinstance(n_samples, bool) or not isinstance(n_samples, int | np.integer) or n_samples < 0:
+        raise InvalidInputError(f"n_samples must be an integer >= 0, got {n_samples!r}")
+    d = np.full((int(n_samples), n_pairs), np.nan)
+    _, o = _check_inputs(d, order)  # checks n_classes (through n_pairs) and order
+    return run(d, o, None, _filler(pair_decision))
+
+
+def dag_predict_lazy(
+    pair_decision: PairDecision, n_samples: int, n_classes: int, order: npt.ArrayLike | None = None
+) -> np.ndarray:
+    """:func:`dag_predict` with the decision values of pair column ``col`` (layout of ``D``) given by
+    ``pair_decision(col, rows)`` for the samples ``rows`` that reach one of its nodes; each column is
+    asked once. Returns (n_samples,) class indices, those of :func:`dag_predict` on the full ``D``."""
+    return _lazy(_dag, pair_decision, n_samples, n_classes, order)
+
+
+def adag_predict_lazy(
+    pair_decision: PairDecision, n_samples: int, n_classes: int, order: npt.ArrayLike | None = None
+) -> np.ndarray:
+    """:func:`adag_predict` with pair decision values asked for only where needed, as
+    :func:`dag_predict_lazy`. Returns (n_samples,) class indices."""
+    return _lazy(_adag, pair_decision, n_samples, n_classes, order)

@@ -5,7 +5,10 @@ that combines their decision values (:mod:`him.classify.graphs`). By default one
 ``SVC(kernel="rbf", decision_function_shape="ovo")`` holds all pairs, so OvO (``SVC.predict``), DAG and
 ADAG share one training; :meth:`~_PairwiseGraphClassifier.from_svc` wraps an SVC that is already
 fitted. With ``pair_params`` every pair gets its own binary SVC with its own (C, γ), as the per-pair
-search of :mod:`him.classify.search` returns.
+search of :mod:`him.classify.search` returns; the graph then asks only the pairwise SVCs on each sample's
+path (k−1 of them). :meth:`~_PairwiseGraphClassifier.predict_validated` is ``predict`` without the
+estimator's own input checks, for callers that have already checked the rows (the recogniser's
+per-window path).
 """
 
 from __future__ import annotations
@@ -22,7 +25,17 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from him._validation import format_choices
-from him.classify.graphs import GraphTrace, adag_predict, adag_trace, dag_predict, dag_trace, pair_list
+from him.classify.graphs import (
+    GraphTrace,
+    adag_predict,
+    adag_predict_lazy,
+    adag_trace,
+    dag_predict,
+    dag_predict_lazy,
+    dag_trace,
+    pair_list,
+)
+from him.classify.rbf_ovo import ovo_decision
 from him.errors import InvalidInputError
 
 __all__ = ["ADAGClassifier", "DAGClassifier", "resolve_order"]
@@ -81,6 +94,7 @@ class _PairwiseGraphClassifier(ClassifierMixin, BaseEstimator):
 
     _graph: ClassVar[Callable[..., np.ndarray]]
     _graph_trace: ClassVar[Callable[..., GraphTrace]]
+    _graph_lazy: ClassVar[Callable[..., np.ndarray]]
 
     def __init__(
         self,
@@ -206,15 +220,46 @@ class _PairwiseGraphClassifier(ClassifierMixin, BaseEstimator):
         check_is_fitted(self)
         X = validate_data(self, X, reset=False)
         if self.svc_ is not None:
-            d = self.svc_.decision_function(X)
+            d = ovo_decision(self.svc_, X)  # a few rows of an RBF SVC, when every sign is certain
+            if d is None:
+                d = self.svc_.decision_function(X)
             return -d[:, None] if self.classes_.size == 2 else d
         return np.column_stack([-m.decision_function(X) for m in self.pair_estimators_])
 
     def predict(self, X: npt.ArrayLike) -> np.ndarray:
         """Class labels (n_samples,) from the decision graph over the pairwise values."""
         check_is_fitted(self)
-        d = self.pairwise_decision_function(X)
-        return self.classes_[type(self)._graph(d, self.order_)]
+        return self.predict_validated(validate_data(self, X, reset=False))
+
+    def predict_validated(self, X: np.ndarray) -> np.ndarray:
+        """:meth:`predict` of rows already checked: the same labels, without this estimator's checks.
+
+        The fitted SVCs still check what they receive (finiteness, feature count), at the cost of one
+        call for all pairs with the shared SVC, or one per pair on the samples' paths with
+        ``pair_params``; a few rows of a shared RBF SVC take :func:`him.classify.rbf_ovo.ovo_decision`
+        instead (the same labels, a tenth of the time).
+
+        Args:
+            X: (n_samples, n_features_in_) float64 rows of a fitted classifier, C-contiguous (other
+                arrays are converted by the SVCs, at a copy's cost).
+
+        Returns:
+            (n_samples,) labels from ``classes_``.
+        """
+        if self.svc_ is not None:
+            d = ovo_decision(self.svc_, X)  # a few rows of an RBF SVC, when every sign is certain
+            if d is None:
+                d = self.svc_.decision_function(X)
+            return self.classes_[
+                type(self)._graph(-d[:, None] if self.classes_.size == 2 else d, self.order_)
+            ]
+        models = self.pair_estimators_
+
+        def pair_decision(col: int, rows: np.ndarray) -> np.ndarray:
+            return -models[col].decision_function(X if rows.size == X.shape[0] else X[rows])
+
+        idx = type(self)._graph_lazy(pair_decision, X.shape[0], self.classes_.size, self.order_)
+        return self.classes_[idx]
 
     def decision_path(self, X: npt.ArrayLike) -> GraphTrace:
         """The nodes evaluated for each sample, as class labels: prediction (n,), pairs (n, k−1, 2),
@@ -232,6 +277,7 @@ class DAGClassifier(_PairwiseGraphClassifier):
 
     _graph = staticmethod(dag_predict)
     _graph_trace = staticmethod(dag_trace)
+    _graph_lazy = staticmethod(dag_predict_lazy)
 
 
 class ADAGClassifier(_PairwiseGraphClassifier):
@@ -241,3 +287,4 @@ class ADAGClassifier(_PairwiseGraphClassifier):
 
     _graph = staticmethod(adag_predict)
     _graph_trace = staticmethod(adag_trace)
+    _graph_lazy = staticmethod(adag_predict_lazy)

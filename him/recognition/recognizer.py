@@ -48,6 +48,7 @@ from sklearn.preprocessing import StandardScaler
 
 from him._validation import check_finite, format_choices
 from him.classify.baselines import CLASSIFIER_NAMES, make_classifier
+from him.classify.pairwise import ADAGClassifier, DAGClassifier
 from him.depth.features import KinectFeatureParams
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError, NotFittedYetError
@@ -356,10 +357,13 @@ class Recognizer(ClassifierMixin, BaseEstimator):
         :meth:`window_vector`.
         """
         self._check_window_mode("predict_window")
-        f = self.window_vector(emg_window_uV, frame)
+        f = self.window_vector(emg_window_uV, frame)  # checks the window
         scaler = self.pipeline_.named_steps["scale"]
-        z = (f - scaler.mean_) / scaler.scale_
-        return self.pipeline_.named_steps["classifier"].predict(z[None, :])[0]
+        z = ((f - scaler.mean_) / scaler.scale_)[None, :]  # (1, D) float64, C-contiguous
+        clf = self.pipeline_.named_steps["classifier"]
+        if isinstance(clf, ADAGClassifier | DAGClassifier):
+            return clf.predict_validated(z)[0]
+        return clf.predict(z)[0]
 
     def predict_windows(self, emg_uV: npt.ArrayLike, fs: float) -> np.ndarray:
         """Labels of every sliding window of a signal (n, C) µV at ``fs`` Hz: (n_windows,).

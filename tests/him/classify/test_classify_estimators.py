@@ -20,6 +20,8 @@ from him.classify import (
     ADAGClassifier,
     DAGClassifier,
     FuzzyCMeansClassifier,
+    adag_predict,
+    dag_predict,
     fcm_memberships,
     make_classifier,
     order_sensitivity,
@@ -147,6 +149,24 @@ def test_pair_params_equal_to_shared_reproduce_the_shared_svc() -> None:
         per_pair.pairwise_decision_function(X), shared.pairwise_decision_function(X), atol=1e-3
     )
     assert np.array_equal(per_pair.predict(X), shared.predict(X))
+
+
+@pytest.mark.parametrize("cls", [ADAGClassifier, DAGClassifier])
+def test_per_pair_prediction_asks_only_the_paths_svcs_and_matches_the_full_graph(cls: type) -> None:
+    X, y = _blobs(5, 1.0)
+    rng = np.random.default_rng(0)
+    params = {
+        (a, b): (float(rng.uniform(0.5, 5)), float(rng.uniform(0.05, 1)))
+        for a in range(5)
+        for b in range(a + 1, 5)
+    }
+    est = cls(pair_params=params).fit(X, y)
+    graph = adag_predict if cls is ADAGClassifier else dag_predict
+    want = est.classes_[graph(est.pairwise_decision_function(X), est.order_)]
+    assert np.array_equal(est.predict(X), want)
+    assert np.array_equal(est.predict_validated(np.ascontiguousarray(X, dtype=np.float64)), want)
+    shared = cls(C=2.0, gamma=0.3).fit(X, y)
+    assert np.array_equal(shared.predict_validated(X.astype(np.float64)), shared.predict(X))
 
 
 def test_pair_params_must_cover_every_pair() -> None:

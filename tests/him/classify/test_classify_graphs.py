@@ -7,8 +7,10 @@ import pytest
 
 from him.classify.graphs import (
     adag_predict,
+    adag_predict_lazy,
     adag_trace,
     dag_predict,
+    dag_predict_lazy,
     dag_trace,
     n_classes_from_pairs,
     ovo_vote,
@@ -149,3 +151,45 @@ def test_errors_name_the_shapes() -> None:
         adag_predict(np.zeros((2, 6)), [0, 1, 1, 2])
     with pytest.raises(InvalidInputError, match=r"permutation of the class indices 0..2"):
         dag_predict(np.zeros((2, 3)), [0, 1, 2, 3])
+
+
+@pytest.mark.parametrize("k", [2, 3, 4, 7, 10])
+@pytest.mark.parametrize("graph", ["dag", "adag"])
+def test_lazy_graphs_ask_each_column_once_and_give_the_full_graphs_labels(k: int, graph: str) -> None:
+    rng = np.random.default_rng(k)
+    d = rng.normal(size=(50, k * (k - 1) // 2))
+    d[rng.random(d.shape) < 0.05] = 0.0  # ties go to the lower class in both
+    order = rng.permutation(k)
+    full, lazy = (dag_predict, dag_predict_lazy) if graph == "dag" else (adag_predict, adag_predict_lazy)
+    asked: list[tuple[int, np.ndarray]] = []
+
+    def pair_decision(col: int, rows: np.ndarray) -> np.ndarray:
+        asked.append((col, rows.copy()))
+        return d[rows, col]
+
+    assert np.array_equal(lazy(pair_decision, 50, k, order), full(d, order))
+    cols = [c for c, _ in asked]
+    assert len(cols) == len(set(cols))  # every column asked once, for all the rows that reach it
+    assert sum(r.size for _, r in asked) == 50 * (k - 1)  # k−1 nodes per sample, not k(k−1)/2
+    one: list[int] = []
+    lazy(lambda c, r: (one.append(c), d[3 + r, c])[1], 1, k, order)
+    assert len(one) == k - 1
+
+
+def test_lazy_graphs_check_their_arguments() -> None:
+    with pytest.raises(InvalidInputError, match="n_samples must be an integer >= 0"):
+        adag_predict_lazy(lambda c, r: np.zeros(r.size), -1, 3)
+    with pytest.raises(InvalidInputError, match="order"):
+        dag_predict_lazy(lambda c, r: np.zeros(r.size), 2, 3, order=[0, 1])
+    assert adag_predict_lazy(lambda c, r: np.zeros(r.size), 0, 3).shape == (0,)
+
+
+@pytest.mark.parametrize("k", [2, 3, 5, 8, 11])
+def test_one_sample_takes_the_same_path_as_a_batch(k: int) -> None:
+    rng = np.random.default_rng(100 + k)
+    d = rng.normal(size=(40, k * (k - 1) // 2))
+    d[rng.random(d.shape) < 0.1] = 0.0
+    for order in (None, rng.permutation(k)):
+        for graph in (dag_predict, adag_predict):
+            batch = graph(d, order)
+            assert [graph(d[i : i + 1], order)[0] for i in range(40)] == batch.tolist()

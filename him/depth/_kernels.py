@@ -34,9 +34,11 @@ import numpy as np
 from him._validation import format_choices
 from him.depth import _noise_kernels as nk
 from him.depth import _sensor_kernels as sk
+from him.depth import _window_kernels as wk
 from him.depth._noise_kernels import resample_frame
 from him.depth._numba import compile_kernels
-from him.depth._sensor_kernels import quantise_frame, window_filter
+from him.depth._sensor_kernels import quantise_frame
+from him.depth._window_kernels import window_filter
 from him.depth.disparity import WHITE_BITS, noise_scales
 from him.depth.incidence import IncidenceWorkspace
 from him.errors import InvalidInputError
@@ -104,15 +106,18 @@ class CompiledFrame:
         self._ny, self._nx = _window_extent(h, k), _window_extent(w, k)
         c_tent, c_own = noise_scales(k)
         self._scales = (np.float64(c_tent * 2.0**-WHITE_BITS), c_own, np.float32(2.0**-WHITE_BITS))
-        self._tents = np.empty((2 * k + 2, w), np.int64)
-        self._work = np.empty(w + k - 1, np.int64)
-        self._whites = np.empty((k, w + 2 * (k - 1)), np.int32)
-        self._field = np.empty((h, w), np.float32)
+        # The noise's rings: white rows, tent sums (used as float64) and the row of noise.
+        self._noise_rings = (
+            np.empty((k, w + 2 * (k - 1)), np.int32),
+            np.empty((2 * k + 3, w), np.int64),
+            np.empty(w, np.float32),
+        )
         self._args = (
             cols,
             incidence.uc,
             np.ascontiguousarray(incidence.vc.ravel()),
-            np.ascontiguousarray(np.broadcast_to(incidence.q2, (h, w))),
+            incidence.q2u,
+            incidence.q2v,
             np.ascontiguousarray(consts, np.float32),
         )
         self._right = bool(right)
@@ -142,12 +147,13 @@ class CompiledFrame:
         )
         k, white_shape, min_fraction, ratio = self._window
         n_white = white_shape[0] * white_shape[1]
-        noise_work = (self._whites, self._tents, self._work)
-        self._k.noise_field(self._gauss, bits, k, self._scales, *noise_work, self._field)
+        noise = (self._gauss, bits, self._scales)
         window = (k, self._ny, self._nx, min_fraction, ratio)
         rings = (*self._ring, self._row, self._sums)
         dst = out if self._lateral is None else self._reading
-        self._k.frame_pipeline(z, self._field, *self._args, *scalars, *window, *rings, *self._rows[:2], dst)
+        self._k.frame_pipeline(
+            z, noise, self._noise_rings, *self._args, *scalars, *window, *rings, *self._rows[:2], dst
+        )
         if self._lateral is not None:
             self._k.resample_frame(self._reading, bits[n_white : n_white + n], *self._lateral, out)
         return out
@@ -163,15 +169,17 @@ def load_kernels() -> SimpleNamespace | None:
     return compile_kernels(
         (
             nk.tent_row,
+            nk.noise_start,
+            nk.noise_row,
             nk.noise_field,
             sk.disparity_row,
             sk.quantise_row,
-            sk.window_row_sums,
-            sk.window_row_test,
+            wk.window_row_sums,
+            wk.window_row_test,
+            wk.tested_row,
             sk.quantise_frame,
-            sk.window_filter,
+            wk.window_filter,
             sk.frame_pipeline,
-            sk._tested_row,
             nk.resample_frame,
         ),
         error_model="numpy",

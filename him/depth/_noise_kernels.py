@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["noise_field", "resample_frame", "tent_row"]
+__all__ = ["noise_field", "noise_row", "noise_start", "resample_frame", "tent_row"]
 
 
 def tent_row(white: np.ndarray, k: int, out: np.ndarray) -> None:
@@ -44,6 +44,82 @@ def tent_row(white: np.ndarray, k: int, out: np.ndarray) -> None:
         o[u] = t
 
 
+def noise_start(gauss: np.ndarray, bits: np.ndarray, k: int, whites: np.ndarray, tents: np.ndarray) -> None:
+    """The first ``2e`` rows of white deviates (e = k − 1) into the rings of :func:`noise_row`.
+
+    Args:
+        gauss: (65536,) int32 deviates; bits: the uint16 draws (row-major, (H + 2e) × (W + 2e) of them).
+        k: window side.
+        whites: (e + 1, W + 2e) int32 ring of white rows; tents: (2k + 3, W) 8-byte scratch, used as
+            float64: rings of the rows' tents and of their k-row sums, the two running sums and the row's
+            tent. Both are initialised here.
+    """
+    w = tents.shape[1]
+    e = k - 1
+    ww = w + 2 * e
+    nw = whites.shape[0]
+    sums = tents.view(np.float64)
+    hs, bs, s1, s2, row = sums[:k], sums[k : 2 * k], sums[2 * k], sums[2 * k + 1], sums[2 * k + 2]
+    sums[:] = 0.0
+    for j in range(2 * e):
+        wr, draws = whites[j % nw], bits[j * ww : (j + 1) * ww]
+        for i in range(ww):
+            wr[i] = gauss[draws[i]]
+        tent_row(wr, k, row)
+        hj = hs[j % k]
+        for u in range(w):  # the row entering the first sum and the one leaving it (0 while filling)
+            s1[u] += row[u] - hj[u]
+            hj[u] = row[u]
+        if j >= k - 1:
+            bj = bs[(j - k + 1) % k]
+            for u in range(w):
+                s2[u] += s1[u] - bj[u]
+                bj[u] = s1[u]
+
+
+def noise_row(
+    gauss: np.ndarray,
+    bits: np.ndarray,
+    k: int,
+    t: int,
+    scales: tuple[np.float64, np.float32, np.float32],
+    whites: np.ndarray,
+    tents: np.ndarray,
+    f: np.ndarray,
+) -> None:
+    """Row ``t`` of the unit noise correlated over the window, after :func:`noise_start` and rows
+    ``0 … t − 1`` (white row ``t + 2e`` enters the rings).
+
+    With ``scales = (c, c_own, unit)`` the row is ``float32(tent · c) + c_own · float32(deviate) · unit``.
+
+    Args:
+        gauss, bits, k, whites, tents: as :func:`noise_start`.
+        t: the field row.
+        f: (W,) float32, receives the row.
+    """
+    w = f.size
+    e = k - 1
+    ww = w + 2 * e
+    nw = whites.shape[0]
+    c_tent, c_own, unit = scales
+    sums = tents.view(np.float64)
+    hs, bs, s1, s2, row = sums[:k], sums[k : 2 * k], sums[2 * k], sums[2 * k + 1], sums[2 * k + 2]
+    j = t + 2 * e
+    wr, draws = whites[j % nw], bits[j * ww : (j + 1) * ww]
+    for i in range(ww):
+        wr[i] = gauss[draws[i]]
+    tent_row(wr, k, row)
+    hj, bj, own = hs[j % k], bs[(j - k + 1) % k], whites[(t + e) % nw][e : e + w]
+    for u in range(w):
+        x = s1[u] + (row[u] - hj[u])
+        hj[u] = row[u]
+        s1[u] = x
+        y = s2[u] + (x - bj[u])
+        bj[u] = x
+        s2[u] = y
+        f[u] = np.float32(y * c_tent) + c_own * (np.float32(own[u]) * unit)
+
+
 def noise_field(
     gauss: np.ndarray,
     bits: np.ndarray,
@@ -51,59 +127,23 @@ def noise_field(
     scales: tuple[np.float64, np.float32, np.float32],
     whites: np.ndarray,
     tents: np.ndarray,
-    work: np.ndarray,
     field: np.ndarray,
 ) -> None:
-    """The unit noise correlated over the window, as :func:`him.depth.disparity.correlated_noise_int`.
+    """The unit noise correlated over the window, as :func:`him.depth.disparity.correlated_noise_int`:
+    :func:`noise_start`, then :func:`noise_row` down the frame.
 
     The white deviates ``gauss[bits]`` of (H + 2e) × (W + 2e) pixels (e = k − 1), row by row: each row's
     horizontal tent (:func:`tent_row`), then two running ``k``-row sums give the tent sums of field row
-    ``j − 2e``; with ``scales = (c, c_own, unit)`` the field is ``float32(tent · c) + c_own ·
-    float32(deviate) · unit``. The sums are whole numbers below 2^53 held in float64, so they are exact
-    whatever the order of the additions (the numpy path's int64 sums, to the last bit).
+    ``j − 2e``. The sums are whole numbers below 2^53 held in float64, so they are exact whatever the
+    order of the additions (the numpy path's int64 sums, to the last bit).
 
     Args:
-        gauss: (65536,) int32 deviates; bits: the uint16 draws (row-major, the first (H + 2e)(W + 2e)).
-        whites: (e + 1, W + 2e) int32 ring of white rows; tents: (2k + 2, W) 8-byte scratch, used as
-            float64: rings of the rows' tents and of their k-row sums, then the two running sums;
-            work: (W + k − 1,) 8-byte scratch, used as float64 for the row's tent.
+        gauss, bits, k, scales, whites, tents: as :func:`noise_start` and :func:`noise_row`.
         field: (H, W) float32, filled.
     """
-    h, w = field.shape
-    e = k - 1
-    ww = w + 2 * e
-    nw = whites.shape[0]
-    c_tent, c_own, unit = scales
-    sums = tents.view(np.float64)
-    hs, bs, s1, s2 = sums[:k], sums[k : 2 * k], sums[2 * k], sums[2 * k + 1]
-    sums[:] = 0.0
-    row = work.view(np.float64)[:w]
-    for j in range(h + 2 * e):
-        wr, draws = whites[j % nw], bits[j * ww : (j + 1) * ww]
-        for i in range(ww):
-            wr[i] = gauss[draws[i]]
-        tent_row(wr, k, row)
-        hj = hs[j % k]
-        t = j - 2 * e
-        if t < 0:  # filling the two k-row sums
-            for u in range(w):  # the row entering the first sum and the one leaving it (0 while filling)
-                s1[u] += row[u] - hj[u]
-                hj[u] = row[u]
-            if j >= k - 1:
-                bj = bs[(j - k + 1) % k]
-                for u in range(w):
-                    s2[u] += s1[u] - bj[u]
-                    bj[u] = s1[u]
-            continue
-        bj, own, f = bs[(j - k + 1) % k], whites[(t + e) % nw][e : e + w], field[t]
-        for u in range(w):
-            x = s1[u] + (row[u] - hj[u])
-            hj[u] = row[u]
-            s1[u] = x
-            y = s2[u] + (x - bj[u])
-            bj[u] = x
-            s2[u] = y
-            f[u] = np.float32(y * c_tent) + c_own * (np.float32(own[u]) * unit)
+    noise_start(gauss, bits, k, whites, tents)
+    for t in range(field.shape[0]):
+        noise_row(gauss, bits, k, t, scales, whites, tents, field[t])
 
 
 def resample_frame(

@@ -32,17 +32,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from him.depth import _noise_kernels as nk
+from him.depth import _window_kernels as wk
 from him.depth._numba import fma32
 
-__all__ = [
-    "disparity_row",
-    "frame_pipeline",
-    "quantise_frame",
-    "quantise_row",
-    "window_filter",
-    "window_row_sums",
-    "window_row_test",
-]
+__all__ = ["disparity_row", "frame_pipeline", "quantise_frame", "quantise_row"]
 
 # arccos(x) ≈ √(1 − x) · Σ a_k x^k on [0, 1] (Abramowitz & Stegun 4.4.46).
 _A0 = np.float32(1.5707963050)
@@ -77,7 +71,8 @@ def quantise_row(
     cols: np.ndarray,
     uc: np.ndarray,
     vcv: np.float32,
-    q2r: np.ndarray,
+    q2u: np.ndarray,
+    q2v: np.float32,
     consts: np.ndarray,
     z_hi: np.float32,
     k_out: np.float32,
@@ -95,7 +90,8 @@ def quantise_row(
             the rows above and below (a row of −inf above the first row, of +inf below the last).
         noise: (W,) float32 unit noise of the row, correlated over the window (:func:`noise_field`).
         cols: (W,) float32 column index in disparity steps; uc: (W,) ``u − cx``; vcv: ``v − cy`` (px);
-            q2r: (W,) squared norm of the ray ``(x, y, 1)``.
+            q2u, q2v: the squared norm of the ray ``(x, y, 1)`` is ``q2u[u] + q2v`` (float32):
+            ``1 + x²`` ((W,)) and the row's ``y²``.
         consts: (11,) float32: fx², fy² (px²), f·b/step, z_min (m), cos²θ_max, step/(f·b), the lowest
             disparity level whose reading fits uint16 mm, then Nguyen's sigma_angle, sigma_z0,
             sigma_quad, sigma_base (m).
@@ -137,7 +133,7 @@ def quantise_row(
         gv = fwd if abs(fwd) <= abs(bwd) else bwd
         g = gu[u]
         t = d - g * uc[u] - gv * vcv
-        c2 = (d * d) / ((t * t + fx2 * (g * g) + fy2 * (gv * gv)) * q2r[u])
+        c2 = (d * d) / ((t * t + fx2 * (g * g) + fy2 * (gv * gv)) * (q2u[u] + q2v))
         c2 = _ONE if c2 > _ONE else c2  # NaN (no surface around) stays NaN
         seen = c2 == c2  # a surface around the pixel
         grazing = c2 < cos2_min  # its dots are not decoded; its window may still read it
@@ -164,78 +160,14 @@ def quantise_row(
         out[u] = val if ok else _ZERO
 
 
-def window_row_sums(
-    rd: np.ndarray, dv: np.ndarray, r: int, row: np.ndarray, prev: np.ndarray, cur: np.ndarray
-) -> None:
-    """One row into the window's column sums: ``cur = prev +`` the ``2r + 1``-px row sums of the reading
-    count, the ideal disparity and its square over the pixels with a reading (``rd > 0``).
-
-    Args:
-        rd, dv: (W,) float32 readings and ideal disparity of the row.
-        r: half the window's side; row: (3, W + 1) float64 scratch; prev, cur: (3, W) float64.
-    """
-    w = rd.size
-    a0 = 0.0
-    a1 = 0.0
-    a2 = 0.0
-    row[0, 0] = 0.0
-    row[1, 0] = 0.0
-    row[2, 0] = 0.0
-    for u in range(w):
-        ok = rd[u] > 0
-        x = np.float64(dv[u]) if ok else 0.0
-        a0 += 1.0 if ok else 0.0
-        a1 += x
-        a2 += x * x
-        row[0, u + 1] = a0
-        row[1, u + 1] = a1
-        row[2, u + 1] = a2
-    for c in range(3):
-        rc, pc, cc = row[c], prev[c], cur[c]
-        for u in range(min(r, w)):
-            cc[u] = pc[u] + (rc[min(u + r + 1, w)] - rc[0])
-        n_mid = w - 2 * r
-        if n_mid > 0:
-            a, b, pm, cm = rc[2 * r + 1 : w + 1], rc[0:n_mid], pc[r : w - r], cc[r : w - r]
-            for u in range(n_mid):
-                cm[u] = pm[u] + (a[u] - b[u])
-        for u in range(max(w - r, min(r, w)), w):
-            cc[u] = pc[u] + (rc[w] - rc[max(u - r, 0)])
-
-
-def window_row_test(
-    rd: np.ndarray,
-    dv: np.ndarray,
-    hi: np.ndarray,
-    lo: np.ndarray,
-    n_v: float,
-    nx: np.ndarray,
-    min_fraction: float,
-    ratio: float,
-) -> None:
-    """The window test of a row, in place: 0 where the window (column sums ``hi − lo``) has fewer than
-    ``min_fraction · n_v · nx`` readings (``n_v`` rows and ``nx`` columns of it inside the image) or the
-    pixel is on its minority surface, else the reading made positive.
-
-    The tests of :func:`him.depth.disparity.window_keep`, times n² (no division), branch-free so that it
-    vectorises.
-    """
-    for u in range(rd.size):
-        nn = hi[0, u] - lo[0, u]
-        s1 = hi[1, u] - lo[1, u]
-        nv = nn * (hi[2, u] - lo[2, u]) - s1 * s1  # n² var
-        e = s1 - nn * np.float64(dv[u])  # n (m − d)
-        minority = (nv > (ratio * s1) * (ratio * s1)) & (e * e > nv)
-        rd[u] = _ZERO if (nn < min_fraction * (n_v * nx[u])) | minority else abs(rd[u])
-
-
 def quantise_frame(
     z: np.ndarray,
     field: np.ndarray,
     cols: np.ndarray,
     uc: np.ndarray,
     vc: np.ndarray,
-    q2: np.ndarray,
+    q2u: np.ndarray,
+    q2v: np.ndarray,
     consts: np.ndarray,
     far_eff: np.float32,
     z_hi: np.float32,
@@ -247,9 +179,9 @@ def quantise_frame(
     gu: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """:func:`quantise_row` over the frame: ``field`` (H, W) float32 noise (:func:`noise_field`),
-    ``disp`` and ``out`` (H, W) float32 (see :func:`quantise_row` for the other arguments; ``vc``: (H,)
-    ``v − cy``; ``q2``: (H, W))."""
+    """:func:`quantise_row` over the frame: ``field`` (H, W) float32 noise
+    (:func:`him.depth._noise_kernels.noise_field`), ``disp`` and ``out`` (H, W) float32 (see
+    :func:`quantise_row` for the other arguments; ``vc``, ``q2v``: (H,) ``v − cy`` and ``y²``)."""
     h = z.shape[0]
     edge = np.full((2, z.shape[1]), _INF, np.float32)  # the rows beyond the frame's edges
     edge[0] = -_INF
@@ -267,7 +199,8 @@ def quantise_frame(
             cols,
             uc,
             vc[v],
-            q2[v],
+            q2u,
+            q2v[v],
             consts,
             z_hi,
             k_out,
@@ -279,45 +212,15 @@ def quantise_frame(
         )
 
 
-def window_filter(
-    reading: np.ndarray,
-    disp: np.ndarray,
-    k: int,
-    ny: np.ndarray,
-    nx: np.ndarray,
-    min_fraction: float,
-    ratio: float,
-    row: np.ndarray,
-    cols: np.ndarray,
-) -> None:
-    """The window test of :func:`window_row_test` over a frame of readings, in place.
-
-    Args:
-        reading, disp: (H, W) float32 readings and ideal disparity.
-        k: window side (odd); ny, nx: (H,), (W,) float64 rows and columns of each window in the image.
-        min_fraction, ratio: the least fraction of the window with a reading, the mixed-depth ratio.
-        row: (3, W + 1) float64 scratch; cols: (k + 1, 3, W) float64 scratch (a ring of column sums).
-    """
-    h = reading.shape[0]
-    r = k // 2
-    ring = cols.shape[0]
-    cols[0] = 0.0
-    for t in range(h + r):
-        if t < h:
-            window_row_sums(reading[t], disp[t], r, row, cols[t % ring], cols[(t + 1) % ring])
-        v = t - r
-        if v >= 0:
-            hi, lo = cols[min(v + r + 1, h) % ring], cols[max(v - r, 0) % ring]
-            window_row_test(reading[v], disp[v], hi, lo, ny[v], nx, min_fraction, ratio)
-
-
 def frame_pipeline(
     z: np.ndarray,
-    field: np.ndarray,
+    noise: tuple[np.ndarray, np.ndarray, tuple[np.float64, np.float32, np.float32]],
+    rings: tuple[np.ndarray, np.ndarray, np.ndarray],
     cols: np.ndarray,
     uc: np.ndarray,
     vc: np.ndarray,
-    q2: np.ndarray,
+    q2u: np.ndarray,
+    q2v: np.ndarray,
     consts: np.ndarray,
     far_eff: np.float32,
     z_hi: np.float32,
@@ -337,24 +240,38 @@ def frame_pipeline(
     gu: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """:func:`quantise_frame` and :func:`window_filter` interleaved row by row: the reading of row ``t``,
-    its window sums, then the test of row ``t − k // 2``, whose window is complete.
+    """The frame in one pass: per row ``t`` its noise (:func:`him.depth._noise_kernels.noise_row`), the
+    disparity of row ``t + 1``, the reading of row ``t`` (:func:`quantise_row`), its window sums, then the
+    test of row ``t − k // 2``, whose window is complete (:func:`him.depth._window_kernels.tested_row`).
+
+    Nothing of the frame's size is written but ``out``: the noise, disparities, readings and column sums
+    live in rings of a few rows.
 
     Args:
+        z: (H, W) float32 ideal depth (m).
+        noise: the Gaussian table and the draws, ``(gauss, bits, scales)`` of
+            :func:`him.depth._noise_kernels.noise_row`.
+        rings: its ``(whites, tents, f)``: the white rows, the tent sums, and the (W,) float32 noise row.
+        q2u, q2v: (W,), (H,) float32 terms of the squared ray norm ``q2u[u] + q2v[v]``.
         disp, rd: (R, W) float32 rings of disparities and readings, R >= k + 3.
         sums: (k + 1, 3, W) float64 ring of column sums; row: (3, W + 1) float64 scratch.
         out: (H, W) uint16 (whole mm, from whole-mm readings) or float32, the tested readings.
-        Others: as :func:`quantise_frame` and :func:`window_filter`.
+        Others: as :func:`quantise_row` (``vc``: (H,) ``v − cy``) and
+            :func:`him.depth._window_kernels.window_filter`.
     """
     h = z.shape[0]
     r = k // 2
     nd = disp.shape[0]
     ns = sums.shape[0]
+    gauss, bits, scales = noise
+    whites, tents, f = rings
+    nk.noise_start(gauss, bits, k, whites, tents)
     sums[0] = 0.0
     edge = np.full((2, z.shape[1]), _INF, np.float32)  # the rows beyond the frame's edges
     edge[0] = -_INF
     disparity_row(z[0], consts[2], far_eff, disp[0])
     for t in range(h):
+        nk.noise_row(gauss, bits, k, t, scales, whites, tents, f)
         if t + 1 < h:
             disparity_row(z[t + 1], consts[2], far_eff, disp[(t + 1) % nd])
         dr = disp[t % nd]
@@ -365,11 +282,12 @@ def frame_pipeline(
             dr,
             up,
             dn,
-            field[t],
+            f,
             cols,
             uc,
             vc[t],
-            q2[t],
+            q2u,
+            q2v[t],
             consts,
             z_hi,
             k_out,
@@ -379,31 +297,8 @@ def frame_pipeline(
             gu,
             rd[t % nd],
         )
-        window_row_sums(rd[t % nd], dr, r, row, sums[t % ns], sums[(t + 1) % ns])
+        wk.window_row_sums(rd[t % nd], dr, r, row, sums[t % ns], sums[(t + 1) % ns])
         if t >= r:
-            _tested_row(t - r, h, r, rd, disp, sums, ny, nx, min_fraction, ratio, out)
+            wk.tested_row(t - r, h, r, rd, disp, sums, ny, nx, min_fraction, ratio, out)
     for v in range(max(h - r, 0), h):
-        _tested_row(v, h, r, rd, disp, sums, ny, nx, min_fraction, ratio, out)
-
-
-def _tested_row(
-    v: int,
-    h: int,
-    r: int,
-    rd: np.ndarray,
-    disp: np.ndarray,
-    sums: np.ndarray,
-    ny: np.ndarray,
-    nx: np.ndarray,
-    min_fraction: float,
-    ratio: float,
-    out: np.ndarray,
-) -> None:
-    """:func:`window_row_test` of row ``v`` (its readings and column sums in their rings) into ``out``."""
-    nd, ns = rd.shape[0], sums.shape[0]
-    hi, lo = sums[min(v + r + 1, h) % ns], sums[max(v - r, 0) % ns]
-    x = rd[v % nd]
-    window_row_test(x, disp[v % nd], hi, lo, ny[v], nx, min_fraction, ratio)
-    o = out[v]
-    for u in range(o.size):
-        o[u] = x[u]
+        wk.tested_row(v, h, r, rd, disp, sums, ny, nx, min_fraction, ratio, out)

@@ -40,9 +40,10 @@ class IncidenceWorkspace:
         self.fy2 = np.float32(intrinsics.fy**2)
         self.uc = (np.arange(w) - intrinsics.cx).astype(np.float32)
         self.vc = (np.arange(h) - intrinsics.cy).astype(np.float32)[:, None]
-        x2 = (self.uc / intrinsics.fx) ** 2
-        y2 = (self.vc / intrinsics.fy) ** 2
-        self.q2 = (1.0 + x2 + y2).astype(np.float32)  # |q|², (H, W)
+        # |q|² = (1 + x²) + y² in float32, from its column and row terms (the compiled path adds them).
+        self.q2u = (1.0 + (self.uc / np.float32(intrinsics.fx)) ** 2).astype(np.float32)
+        self.q2v = ((self.vc[:, 0] / np.float32(intrinsics.fy)) ** 2).astype(np.float32)
+        self.q2 = self.q2u + self.q2v[:, None]  # (H, W)
         self._dh = np.empty(rows * w, np.float32)
         self._dv = np.empty((rows + 1, w), np.float32)
         self._abs = np.empty((rows + 1) * w, np.float32)

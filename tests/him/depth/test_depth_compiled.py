@@ -174,7 +174,8 @@ def test_compiled_noise_field_is_the_integer_field(k: int, shape: tuple[int, int
     rng = np.random.default_rng(5)
     bits = rng.bit_generator.random_raw((sim._n_bits + 3) // 4).view(np.uint16)
     bits[:7] = np.array([0, 65535, 0, 65535, 0, 0, 65535], np.uint16)  # the table's extremes
-    f._k.noise_field(f._gauss, bits, k, f._scales, f._whites, f._tents, f._work, f._field)
+    field = np.empty(shape, np.float32)
+    f._k.noise_field(f._gauss, bits, k, f._scales, *f._noise_rings[:2], field)
     e = noise_margin(k)
     white = np.take(f._gauss, bits[: sim._n_white]).reshape(shape[0] + 2 * e, shape[1] + 2 * e)
-    assert np.array_equal(f._field, correlated_noise_int(white, k, np.empty(shape, np.float32)))
+    assert np.array_equal(field, correlated_noise_int(white, k, np.empty(shape, np.float32)))

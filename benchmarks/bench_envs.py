@@ -10,8 +10,12 @@ Usage: ``python benchmarks/bench_envs.py [--quick] [--only speed,stability] [--e
     autoresets otherwise build a task for each new motion and size, 0.3–0.7 s each); beside it, in
     the same run, the cost of the bare ``mujoco.mj_step`` calls of one env step (the same number of
     physics steps on a copy of the env's state after the step, timed after every step) and the
-    overhead ratio env step / bare physics (target ≤ 1.5×): of the total times, and the median of the
-    steps' ratios (which other processes on the machine disturb less). A second pass, timed method by
+    overhead ratio env step / bare physics (target ≤ 1.5×): of the total wall times, the median of the
+    steps' ratios (which other processes on the machine disturb less), and of the total process CPU
+    times (``time.process_time``, which the machine's other processes disturb less still). HIMTeleop
+    is timed again with the oracle's actions (``expert_action()``, the subject's true label), which
+    switch primitives only when the subject's motion changes, where random actions switch at nearly
+    every step (a task reset each). A second pass, timed method by
     method, splits a step's time: for HIMTeleop into the simulated subject (IK and sEMG synthesis of
     the stream), the expert (IK and grip targets; its IK's share beside it), the task's step (physics
     and its checks) and the rest of the env; for HandPrimitive into the task's step and the rest; and
@@ -103,20 +107,26 @@ def _kwargs(env_id: str, hand: str, short: bool) -> dict:
     return kw
 
 
-def _timed_steps(env: gym.Env, steps: int, timers: Timers | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Per step: the env's step time and the bare physics of one env step on a copy of its state, s.
+def _timed_steps(
+    env: gym.Env, steps: int, timers: Timers | None = None, oracle: bool = False
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per step: the env's step time and the bare physics of one env step on a copy of its state, s,
+    as wall-clock times and as the process's CPU times.
 
-    ``timers`` count during the steps only (not during the resets between episodes).
+    ``timers`` count during the steps only (not during the resets between episodes). ``oracle``: the
+    actions of ``env.unwrapped.expert_action()``, else random ones.
     """
     scratch: dict[int, mujoco.MjData] = {}
     t_env, t_phys = np.zeros(steps), np.full(steps, np.nan)
+    c_env, c_phys = np.zeros(steps), np.full(steps, np.nan)
+    wall, cpu = time.perf_counter, time.process_time
     for i in range(steps):
-        a = env.action_space.sample()
+        a = env.unwrapped.expert_action() if oracle else env.action_space.sample()
         if timers is not None:
             timers.on = True
-        t = time.perf_counter()
+        c, t = cpu(), wall()
         _, _, term, trunc, _ = env.step(a)
-        t_env[i] = time.perf_counter() - t
+        t_env[i], c_env[i] = wall() - t, cpu() - c
         if timers is not None:
             timers.on = False
         task, k = _task(env)
@@ -124,12 +134,28 @@ def _timed_steps(env: gym.Env, steps: int, timers: Timers | None = None) -> tupl
             d = scratch.get(id(task.model)) or mujoco.MjData(task.model)
             scratch[id(task.model)] = d
             mujoco.mj_copyData(d, task.model, task.data)
-            t = time.perf_counter()
+            c, t = cpu(), wall()
             mujoco.mj_step(task.model, d, k)
-            t_phys[i] = time.perf_counter() - t
+            t_phys[i], c_phys[i] = wall() - t, cpu() - c
         if term or trunc:
             env.reset()
-    return t_env, t_phys
+    return t_env, t_phys, c_env, c_phys
+
+
+def _overhead(label: str, steps: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> None:
+    """Print a row: steps/s, the bare physics and the overhead ratios (wall, median, CPU)."""
+    t_env, t_phys, c_env, c_phys = steps
+    per = t_env.mean()
+    print(f"  {label}: single {1 / per:7.0f} steps/s ({1000 * per:.2f} ms/step)", end="")
+    ok = np.isfinite(t_phys)
+    if not ok.any():
+        print("; (no task exposed: physics not timed)")
+        return
+    phys = t_phys[ok].mean()
+    median = float(np.median(t_env[ok] / t_phys[ok]))
+    cpu = c_env[ok].sum() / c_phys[ok].sum()
+    print(f"; bare mj_step of one step {1000 * phys:.2f} ms -> overhead {per / phys:.2f}x", end="")
+    print(f" (median of the steps' {median:.2f}x; CPU time {cpu:.2f}x)")
 
 
 def _make(env_id: str, hand: str, steps: int) -> gym.Env:
@@ -153,17 +179,9 @@ def speed(env_id: str, hand: str, steps: int) -> None:
     from teleop.sim.ik import FingertipIK
 
     env = _make(env_id, hand, steps)
-    t_env, t_phys = _timed_steps(env, steps)
-    per = t_env.mean()
-    print(f"  {env_id}: single {1 / per:7.0f} steps/s ({1000 * per:.2f} ms/step)", end="")
-    ok = np.isfinite(t_phys)
-    if ok.any():
-        phys = t_phys[ok].mean()
-        median = float(np.median(t_env[ok] / t_phys[ok]))
-        print(f"; bare mj_step of one step {1000 * phys:.2f} ms -> overhead {per / phys:.2f}x", end="")
-        print(f" (median of the steps' {median:.2f}x)")
-    else:
-        print("; (no task exposed: physics not timed)")
+    _overhead(f"{env_id}, random", _timed_steps(env, steps))
+    if env_id == "him/HIMTeleop-v0":
+        _overhead(f"{env_id}, oracle", _timed_steps(env, steps, oracle=True))
     # the split, and gym.make's wrappers (the step's time outside the env's own step), in a second pass
     timers = Timers()
     timers.wrap(type(env.unwrapped), "step", "env")
@@ -174,7 +192,7 @@ def speed(env_id: str, hand: str, steps: int) -> None:
     timers.wrap(ManipulationTask, "step", "task step")
     timers.wrap(ManipulationTask, "step_normalised", "task step")
     n = max(steps // 2, 10)
-    wrapped, _ = _timed_steps(env, n, timers)
+    wrapped = _timed_steps(env, n, timers)[0]
     timers.restore()
     env.close()
     total = {k: v / n for k, v in timers.total.items()}
@@ -264,7 +282,7 @@ def main() -> None:
         f"gymnasium {gym.__version__}"
     )
     if "speed" in only:
-        print("(a) speed, random actions, no rendering")
+        print("(a) speed, random actions (and the oracle's for HIMTeleop), no rendering")
         for env_id in ids:
             speed(env_id, args.hand, 200 if args.quick else 2000)
     if "stability" in only:

@@ -39,7 +39,7 @@ from him.motions import MOTIONS, get_motion
 from teleop.envs.rendering import TaskRenderer
 from teleop.hands.description import resolve_hand
 from teleop.manip import GripExpert, ManipulationTask
-from teleop.primitives.base import minjerk
+from teleop.primitives.base import minjerk_weight
 
 __all__ = ["REST_ACTION", "PrimitiveExecutor"]
 
@@ -198,15 +198,15 @@ class PrimitiveExecutor:
         """Run one step's control ticks; returns the reports of primitives scored in it."""
         out = []
         task, expert, _ = self._current
-        dt = task.control_dt
+        dt, blend_s = task.control_dt, self.blend_s
         for _ in range(self.ticks):
             target = expert.act() if self._running is not None else self._target_rest
             self._blend_k += 1
-            if self.blend_s > 0 and self._blend_k * dt < self.blend_s:
-                w = float(minjerk(self._blend_k * dt / self.blend_s))
+            if blend_s > 0 and self._blend_k * dt < blend_s:
+                w = minjerk_weight(self._blend_k * dt / blend_s)
                 target = self._blend_from + w * (target - self._blend_from)
-            self._ctrl = np.asarray(target, dtype=float)
-            task.step(self._ctrl)
+            self._ctrl = target  # (n_act,) float64: the expert's, the rest's or their blend
+            task.step(target)
             if self._running is not None and task.t >= task.episode_s - 1e-9:
                 out.append(self._report(aborted=False))
         return out

@@ -129,10 +129,7 @@ class GripExpert:
     def reset(self) -> None:
         """Start the IK from the task's current hand posture (call after ``task.reset``)."""
         self._offset[:] = 0.0
-        q = self.task.ik_hand.rest_q.copy()
-        nq = q.size
-        q[:] = self.task.hand_state()[0][:nq]
-        self.ik.reset(q)
+        self.ik.reset(self.task.data.qpos[: self.task.ik_hand.rest_q.size])  # reset() copies it
 
     def _pushes_now(self) -> list[tuple[list[int], np.ndarray]]:
         """Per grip-plan tick, the pressing pads' IK site ids and forces (m, 3) N in the world frame."""

@@ -20,6 +20,7 @@ Randomisation in :meth:`ManipulationTask.reset` (``rng`` given; none without it)
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -59,6 +60,7 @@ JOINT_NOISE = 0.02
 POS_NOISE = 0.001
 ANGLE_NOISE = np.deg2rad(3.0)
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+_FLOAT64 = np.dtype(np.float64)
 
 
 def _check_motion(motion: object) -> Motion:
@@ -226,7 +228,8 @@ class ManipulationTask(GripSetup, Tick, Outcome):
             d.ctrl[self._act] = np.clip(h.ctrl_from_q(q), self.ctrl_low, self.ctrl_high)
         else:  # the hand's part of the rest state would be overwritten: only its draws are made
             d.qpos[: self._nq], d.qvel[: self._nv] = carried[0], carried[1]
-            d.ctrl[self._act] = np.clip(carried[2], self.ctrl_low, self.ctrl_high)
+            # np.clip(ctrl, low, high) without its wrappers: the same choices at ties (±0 included)
+            d.ctrl[self._act] = np.minimum(np.maximum(carried[2], self.ctrl_low), self.ctrl_high)
         plan = self.object_plan
         if plan.kind == "free":
             pos, quat = m.body_pos[self._body].copy(), m.body_quat[self._body].copy()
@@ -234,9 +237,8 @@ class ManipulationTask(GripSetup, Tick, Outcome):
                 pos += rng.uniform(-POS_NOISE, POS_NOISE, 3)
                 axis = rng.normal(size=3)
                 dq = np.empty(4)
-                mujoco.mju_axisAngle2Quat(
-                    dq, axis / np.linalg.norm(axis), rng.uniform(-ANGLE_NOISE, ANGLE_NOISE)
-                )
+                norm = math.sqrt(axis.dot(axis))  # np.linalg.norm's arithmetic, without its checks
+                mujoco.mju_axisAngle2Quat(dq, axis / norm, rng.uniform(-ANGLE_NOISE, ANGLE_NOISE))
                 mujoco.mju_mulQuat(quat, dq, quat.copy())
             d.qpos[self._obj_qadr : self._obj_qadr + 3] = pos
             d.qpos[self._obj_qadr + 3 : self._obj_qadr + 7] = quat
@@ -333,8 +335,8 @@ class ManipulationTask(GripSetup, Tick, Outcome):
         """The arrays of a hand state of :meth:`hand_state`'s shapes, checked finite."""
         parts = []
         for name, v, n in (("qpos", qpos, self._nq), ("qvel", qvel, self._nv), ("ctrl", ctrl, self.n_act)):
-            a = as_float_array(v, name)
-            if a.shape != (n,) or not np.all(np.isfinite(a)):
+            a = v if type(v) is np.ndarray and v.dtype is _FLOAT64 else as_float_array(v, name)
+            if a.shape != (n,) or not np.isfinite(a).all():
                 raise InvalidInputError(
                     f"{name} must be ({n},) finite numbers (this hand's), got shape {a.shape}"
                 )

@@ -26,6 +26,7 @@ __all__ = [
     "bump",
     "keyframes",
     "minjerk",
+    "minjerk_weight",
     "ramp",
     "rotate",
 ]
@@ -41,6 +42,13 @@ PathFn = Callable[[np.ndarray], np.ndarray]
 def minjerk(x: npt.ArrayLike) -> np.ndarray:
     """Minimum-jerk blend ``10x³ − 15x⁴ + 6x⁵`` of ``x`` clipped to [0, 1]; flat (C²) at 0 and 1."""
     s = np.clip(np.asarray(x, dtype=float), 0.0, 1.0)
+    return s**3 * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def minjerk_weight(x: float) -> float:
+    """:func:`minjerk` of one number, as a float: the same value to the last bit, without numpy's calls."""
+    s = float(x)
+    s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)  # np.clip's choices: -0.0 and NaN pass
     return s**3 * (10.0 + s * (-15.0 + 6.0 * s))
 
 

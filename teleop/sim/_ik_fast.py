@@ -329,6 +329,8 @@ class FastFingertipQP:
         self._views: tuple[np.ndarray, ...] = ()
         k = ik.compiled() if compiled else None
         self._step = ik_step if k is None else k.ik_step
+        self._step_into = None if k is None else k.ik_step_into
+        self._out = (np.empty((nv, nv)), np.empty(nv), np.empty(nv), np.empty(nv), np.empty(nv))
         self._errors = tip_errors if k is None else k.tip_errors
         self.compiled = k is not None
 
@@ -387,7 +389,17 @@ class FastFingertipQP:
         A QP whose active-set budget ran out goes, unchanged, to the qpsolvers ``solver``.
         """
         try:
-            dq, status, h, c, lb, ub = self.step(data, targets, active, rest, apply=True)
+            if self._step_into is None:
+                dq, status, h, c, lb, ub = self.step(data, targets, active, rest, apply=True)
+            else:  # the compiled step into this solver's arrays (H, c, lb, ub, Δq)
+                if not (targets.flags.c_contiguous and targets.flags.writeable):
+                    targets = np.array(targets, order="C")
+                h, c, lb, ub, dq = self._out
+                status = self._step_into(
+                    *self._arrays(data), self.site_ids, active, targets, self.root, self.dof_jnt, self.hinge,
+                    self.sign, rest, self.lower, self.upper, self.step_bound, self.costs, self.max_iter, True,
+                    h, c, lb, ub, dq,
+                )  # fmt: skip
         except np.linalg.LinAlgError:  # the numpy path on a singular matrix (non-finite data)
             return "the QP's matrix is singular"
         if status > 0:

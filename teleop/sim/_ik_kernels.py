@@ -16,7 +16,7 @@ import numpy as np
 
 from him.depth._numba import compile_kernels
 
-__all__ = ["box_qp", "chol_solve", "compiled", "ik_step", "objective", "tip_errors"]
+__all__ = ["box_qp", "chol_solve", "compiled", "ik_step", "ik_step_into", "objective", "tip_errors"]
 
 _INFEASIBLE = -1
 _FAILED = 0
@@ -238,26 +238,63 @@ def ik_step(
     nv = qpos.shape[0]
     h = np.empty((nv, nv))
     c = np.empty(nv)
+    lb = np.empty(nv)
+    ub = np.empty(nv)
+    dq = np.empty(nv)
+    status = ik_step_into(
+        qpos, site_xpos, xpos, xmat, xanchor, xaxis, site_ids, active, targets, root, dof_jnt, hinge, sign,
+        rest, lower, upper, step, costs, max_iter, apply, h, c, lb, ub, dq,
+    )  # fmt: skip
+    return dq, status, h, c, lb, ub
+
+
+def ik_step_into(
+    qpos: np.ndarray,
+    site_xpos: np.ndarray,
+    xpos: np.ndarray,
+    xmat: np.ndarray,
+    xanchor: np.ndarray,
+    xaxis: np.ndarray,
+    site_ids: np.ndarray,
+    active: np.ndarray,
+    targets: np.ndarray,
+    root: int,
+    dof_jnt: np.ndarray,
+    hinge: np.ndarray,
+    sign: np.ndarray,
+    rest: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    step: np.ndarray,
+    costs: np.ndarray,
+    max_iter: int,
+    apply: bool,
+    h: np.ndarray,
+    c: np.ndarray,
+    lb: np.ndarray,
+    ub: np.ndarray,
+    dq: np.ndarray,
+) -> int:
+    """:func:`ik_step` into the caller's arrays ``h`` (nv, nv), ``c``, ``lb``, ``ub``, ``dq`` (nv,);
+    returns the status (no arrays to hand back: a compiled call's result arrays cost microseconds)."""
+    nv = qpos.shape[0]
     objective(
         qpos, site_xpos, xpos, xmat, xanchor, xaxis, site_ids, active, targets, root, dof_jnt, hinge,
         sign, rest, costs, h, c,
     )  # fmt: skip
-    lb = np.empty(nv)
-    ub = np.empty(nv)
     gain = costs[4]
     for k in range(nv):
         lb[k] = max(gain * (lower[k] - qpos[k]), -step[k])
         ub[k] = min(gain * (upper[k] - qpos[k]), step[k])
-    dq = np.empty(nv)
     status = box_qp(h, c, lb, ub, max_iter, dq)
     if status > 0:
         for k in range(nv):
             if not math.isfinite(dq[k]):
-                return dq, _NONFINITE, h, c, lb, ub
+                return _NONFINITE
         if apply:
             for k in range(nv):
                 qpos[k] += dq[k]
-    return dq, status, h, c, lb, ub
+    return status
 
 
 def tip_errors(
@@ -291,16 +328,18 @@ def compiled() -> SimpleNamespace | None:
     The machine code is compiled once per machine (numba's disk cache) and loaded here, by a call of
     each kernel on a two-dof problem, so that a controller's first tick does not wait for it.
     """
-    k = compile_kernels((objective, chol_solve, box_qp, ik_step, tip_errors))
+    k = compile_kernels((objective, chol_solve, box_qp, ik_step_into, ik_step, tip_errors))
     if k is not None:
         frames = np.tile(np.eye(3).ravel(), (2, 1))
         axes = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
         one, dofs, sites = np.ones(1, dtype=bool), np.arange(2), np.zeros(1, dtype=np.int64)
         tip, target, zero = np.full((1, 3), 0.1), np.zeros((1, 3)), np.zeros(2)
         bounds, costs = np.ones(2), np.array([1.0, 1e-3, 1.0, 1e-12, 0.95])
-        k.ik_step(
+        problem = (
             zero, tip, np.zeros((2, 3)), frames, np.zeros((2, 3)), axes, sites, one, target, 0, dofs,
             np.array([True, False]), np.ones((1, 2)), zero, -bounds, bounds, 1e-3 * bounds, costs, 10, False,
         )  # fmt: skip
+        k.ik_step(*problem)
+        k.ik_step_into(*problem, np.empty((2, 2)), np.empty(2), np.empty(2), np.empty(2), np.empty(2))
         k.tip_errors(tip, np.zeros((2, 3)), frames, sites, 0, target, one)
     return k

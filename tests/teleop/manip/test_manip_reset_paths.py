@@ -118,3 +118,24 @@ def test_a_carried_hand_state_is_checked(task: ManipulationTask) -> None:
     q, v, c = task.hand_state()
     with pytest.raises(InvalidInputError, match=r"qvel must be \(\d+,\) finite numbers"):
         task.reset(None, hand_state=(q, v[:-1], c))
+
+
+def test_a_carried_control_is_clipped_as_np_clip(task: ManipulationTask) -> None:
+    """Targets beyond the ranges, at their ends and signed zeros at a zero end: np.clip's choices."""
+    q, v, c = task.hand_state()
+    lo, hi = task.ctrl_low, task.ctrl_high
+    saved = lo.copy(), hi.copy()
+    try:
+        lo[3], hi[4] = 0.0, 0.0  # zero ends (the robot hand has none), each met by a -0.0
+        c[0], c[1], c[2], c[3], c[4] = lo[0] - 1.0, hi[1] + 1.0, lo[2], -0.0, -0.0
+        task.reset(np.random.default_rng(2))
+        task.set_hand_state(q, v, c)  # through np.clip
+        long = _snapshot(task)
+        task.reset(np.random.default_rng(2), hand_state=(q, v, c))
+        assert task.data.ctrl[task._act].tobytes() == np.clip(c, lo, hi).tobytes()
+        _equal(_snapshot(task), long)
+        reversed_view = np.ascontiguousarray(c[::-1])[::-1]  # not C-contiguous
+        task.reset(np.random.default_rng(2), hand_state=(q.tolist(), v.tolist(), reversed_view))
+        _equal(_snapshot(task), long)
+    finally:
+        lo[:], hi[:] = saved

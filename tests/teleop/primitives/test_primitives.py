@@ -201,3 +201,16 @@ def test_thumb_never_enters_the_fingers(prims, hand, ik, name):
         mujoco.mj_kinematics(model, data)
         closest = min(closest, min(mujoco.mj_geomDistance(model, data, a, b, 0.01, None) for a, b in pairs))
     assert closest > -2e-4, f"{name}: thumb and finger capsules overlap by {-closest * 1e3:.1f} mm"
+
+
+def test_minjerk_weight_is_minjerk_of_one_number():
+    from teleop.primitives.base import minjerk, minjerk_weight
+
+    rng = np.random.default_rng(3)
+    xs = [*rng.uniform(-0.5, 1.5, 2000), *(np.arange(1, 40) * 0.01 / 0.2), -0.0, 0.0, 1.0, 1e-300, np.inf]
+    for x in xs:
+        w = minjerk_weight(float(x))
+        assert type(w) is float
+        assert np.float64(w).tobytes() == np.float64(minjerk(float(x))).tobytes(), x
+    assert np.isnan(minjerk_weight(float("nan"))) and np.isnan(minjerk(float("nan")))
+    assert minjerk_weight(-np.inf) == 0.0 and minjerk_weight(2.0) == 1.0

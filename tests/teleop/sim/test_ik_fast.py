@@ -238,3 +238,31 @@ def test_spent_active_set_budget_goes_to_the_qp_solver():
     a, b = fast.step(targets), slow.step(targets)
     assert np.abs(a.q - fast.rest_q).max() == pytest.approx(10.0 * fast.dt)
     np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-6 * fast.dt)  # daqp's own tolerance
+
+
+@pytest.mark.parametrize("case", ["human", "robot", "moving palm (wrist)"])
+def test_advance_into_its_arrays_is_the_step_of_the_tuple(case):
+    """The compiled tick into the solver's own arrays adds the Δq of :meth:`FastFingertipQP.step`,
+    bit for bit, and leaves H, c and the bounds of the QP in them."""
+    model, tips, root, vmax = CASES[case]()
+    ik = FingertipIK(model, tip_sites=tips, root=root, velocity_limit=vmax)
+    fast = ik._fast
+    if not fast.compiled:
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(13)
+    d = ik.configuration.data
+    for _ in range(10):
+        targets, active = _random_state(ik, rng)
+        q0 = d.qpos.copy()
+        dq, status, h, c, lb, ub = fast.step(d, targets, active, ik.rest_q)
+        assert status > 0
+        assert fast.advance(d, targets, active, ik.rest_q, ik.solver) == ""
+        assert d.qpos.tobytes() == (q0 + dq).tobytes()
+        for mine, ref in zip(fast._out, (h, c, lb, ub, dq), strict=True):
+            assert mine.tobytes() == ref.tobytes()
+        frozen = targets.copy()
+        frozen.flags.writeable = False
+        for other in (np.asfortranarray(targets), frozen):  # copied to the compiled signature's layout
+            d.qpos[:] = q0
+            assert fast.advance(d, other, active, ik.rest_q, ik.solver) == ""
+            assert d.qpos.tobytes() == (q0 + dq).tobytes()

@@ -19,9 +19,8 @@ one walk down their rows; a stretch of rows whose window ends inside the mask ad
 difference of their running sums. About 0.6 ms for the 15 paper radii at the ~1500 bilinear corners of
 a hand contour in a 200 × 200 crop, against 4 ms for summing each disc's interior runs and rim pixels.
 
-:func:`window_fractions` runs the steps after OpenCV's gradient in one call: the bilinear samples
-half a pixel outside the contour (:func:`contour_samples`), the choice of rows or columns, the
-transitions and the disc sums.
+The steps around the disc sums, from the contour to the histogram, are in
+:mod:`him.depth._contour_kernels`.
 """
 
 from __future__ import annotations
@@ -32,14 +31,12 @@ from him.depth._numba import LANES, add_lanes
 
 __all__ = [
     "FIXED_BITS",
-    "contour_samples",
     "disc_fractions",
     "disc_sums_table",
     "disc_tables",
     "edge_counts",
     "pairwise_sum32",
     "row_transitions",
-    "window_fractions",
 ]
 
 FIXED_BITS = 61
@@ -145,19 +142,26 @@ def disc_tables(radii: np.ndarray, grid: np.ndarray, table: np.ndarray, raw: np.
 def row_transitions(mask: np.ndarray, nxt: np.ndarray) -> None:
     """``nxt[y, x]``: the first ``t >= max(x, 1)`` with ``mask[y, t] != mask[y, t − 1]``, else ``W``.
 
+    Each stretch of a row between two changes is filled with the change that ends it (the compiler
+    vectorises the fills; most rows of a padded window have none).
+
     Args:
         mask: (H, W) uint8 binary image.
         nxt: (H, W + 1) int32, filled.
     """
     h, w = mask.shape
     for y in range(h):
-        nxt[y, w] = w
-        t = w
-        for x in range(w - 1, 0, -1):
-            if mask[y, x] != mask[y, x - 1]:
-                t = x
-            nxt[y, x] = t
-        nxt[y, 0] = t
+        row = mask[y]
+        o = nxt[y]
+        start = 1
+        for x in range(1, w):
+            if row[x] != row[x - 1]:
+                for i in range(start, x + 1):
+                    o[i] = x
+                start = x + 1
+        for i in range(start, w + 1):
+            o[i] = w
+        o[0] = o[1] if w > 1 else w
 
 
 def edge_counts(mask: np.ndarray) -> tuple[int, int]:
@@ -323,74 +327,3 @@ def disc_fractions(
             f3 = np.float64(sums[u, at[3, j]]) if at[3, j] >= 0 else 0.0
             v = f0 * weights[0, j] + f1 * weights[1, j] + f2 * weights[2, j] + f3 * weights[3, j]
             out[u, j] = min(max(v, 0.0), 1.0)
-
-
-def contour_samples(
-    u: np.ndarray,
-    v: np.ndarray,
-    gu: np.ndarray,
-    gv: np.ndarray,
-    norm: np.ndarray,
-    pad: int,
-    iu: np.ndarray,
-    iv: np.ndarray,
-    weights: np.ndarray,
-) -> None:
-    """Bilinear corners and weights of the points half a pixel against the gradient from ``(u, v)``.
-
-    numpy's arithmetic: the float32 step ``0.5 / |g|`` (0 where ``|g| <= 1e-6``) times the float32
-    gradient, subtracted in float64 from the integer point.
-
-    Args:
-        u, v: (n,) int64 contour points in the window; gu, gv, norm: (n,) float32 gradient and its norm.
-        pad: added to the corners (the window's offset in the padded image).
-        iu, iv: (n,) int64, filled with the top-left corners plus ``pad``; weights: (4, n) float64, filled.
-    """
-    eps = np.float32(1e-6)
-    half = np.float32(0.5)
-    for j in range(u.size):
-        s = half / norm[j] if norm[j] > eps else np.float32(0.0)
-        x = np.float64(u[j]) - np.float64(gu[j] * s)
-        y = np.float64(v[j]) - np.float64(gv[j] * s)
-        x0, y0 = np.floor(x), np.floor(y)
-        a, b = x - x0, y - y0
-        iu[j], iv[j] = np.int64(x0) + pad, np.int64(y0) + pad
-        weights[0, j] = (1.0 - a) * (1.0 - b)
-        weights[1, j] = a * (1.0 - b)
-        weights[2, j] = (1.0 - a) * b
-        weights[3, j] = a * b
-
-
-def window_fractions(
-    big: np.ndarray,
-    u: np.ndarray,
-    v: np.ndarray,
-    gu: np.ndarray,
-    gv: np.ndarray,
-    norm: np.ndarray,
-    pad: int,
-    table: np.ndarray,
-    totals: np.ndarray,
-    out: np.ndarray,
-) -> None:
-    """:func:`contour_samples`, then :func:`disc_fractions` along the rows or the columns of ``big``,
-    whichever cross fewer edges of the mask (the sums are the same).
-
-    Args:
-        big: (H, W) uint8 padded 0/1 window; every disc lies inside it.
-        u, v, gu, gv, norm, pad: as :func:`contour_samples`.
-        table, totals: from :func:`disc_tables`, as :func:`disc_sums_table`.
-        out: (U, n) float64, filled.
-    """
-    n = u.size
-    iu = np.empty(n, np.int64)
-    iv = np.empty(n, np.int64)
-    weights = np.empty((4, n), np.float64)
-    contour_samples(u, v, gu, gv, norm, pad, iu, iv, weights)
-    along_rows, along_cols = edge_counts(big)
-    flip = along_cols < along_rows
-    img = np.ascontiguousarray(big.T) if flip else big
-    nxt = np.empty((img.shape[0], img.shape[1] + 1), np.int32)
-    row_transitions(img, nxt)
-    slot = np.full(big.size, -1, np.int32)
-    disc_fractions(img, nxt, iu, iv, weights, table, totals, slot, flip, out)

@@ -13,6 +13,8 @@ that on probe images before using it:
   on its vector lanes, and without one on the last ``W mod lanes`` columns. A row's taps are added
   only where they meet its hand pixels, and (``hand_only``) the density is evaluated only from the
   first to the last hand pixel of each row: the other terms are zeros, which change no sum.
+* :func:`binary_morph` and :func:`open_close`: ``cv2.dilate``, ``cv2.erode`` and ``cv2.morphologyEx``
+  (opening, then closing) by an elliptical element, exact maxima and minima of its windows.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import numpy as np
 
 from him.depth._numba import fma32
 
-__all__ = ["binary_median", "gaussian_density"]
+__all__ = ["binary_median", "binary_morph", "gaussian_density", "open_close"]
 
 
 def binary_median(m: np.ndarray, k: int, cols: np.ndarray, run: np.ndarray, out: np.ndarray) -> None:
@@ -160,3 +162,101 @@ def gaussian_density(
                 lo, hi = rows[y + r - i, xb:b], rows[y + r + i, xb:b]
                 for x in range(ot.size):
                     ot[x] = ot[x] + f * (hi[x] + lo[x])
+
+
+def binary_morph(
+    src: np.ndarray,
+    widths: np.ndarray,
+    row_width: np.ndarray,
+    dilate: bool,
+    fill: float,
+    pad: np.ndarray,
+    hb: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``cv2.dilate`` (or ``cv2.erode``) of a 0/1 uint8 image, or ``cv2.dilate`` of a float32 image >= 0,
+    by a structuring element whose rows are centred runs (``cv2.MORPH_ELLIPSE``, ``MORPH_RECT``, …).
+
+    OpenCV's default border leaves a dilation and an erosion unchanged by the outside of the frame; here
+    the outside holds ``fill``: 0 for a dilation of an image >= 0 (every window holds its centre, which is
+    in the frame), 1 for an erosion of a 0/1 image. The maximum (minimum) of each window is exact: the
+    maximum over each run along the rows (once per distinct run width), then over the element's rows.
+
+    Args:
+        src: (H, W) uint8 0/1 or float32 >= 0 image.
+        widths: (n,) int64 distinct half-widths of the element's rows.
+        row_width: (K,) int64, K odd: the index into ``widths`` of each element row, −1 for an empty row.
+        dilate: dilation (True) or erosion (False); fill: the outside value (see above).
+        pad: (H + K − 1, W + 2 max(widths)) scratch of ``src``'s dtype.
+        hb: (n, H + K − 1, W) scratch of ``src``'s dtype: the row pass.
+        out: (H, W) of ``src``'s dtype, filled (may not be ``src``).
+    """
+    h, w = src.shape
+    r = row_width.size // 2
+    ra = 0
+    for i in range(widths.size):
+        ra = max(ra, widths[i])
+    for y in range(pad.shape[0]):
+        pr = pad[y]
+        for x in range(pad.shape[1]):
+            pr[x] = fill
+    for y in range(h):
+        pr = pad[y + r, ra : ra + w]
+        s = src[y]
+        for x in range(w):
+            pr[x] = s[x]
+    for i in range(widths.size):
+        a = widths[i]
+        for y in range(pad.shape[0]):
+            o = hb[i, y]
+            c = pad[y, ra : ra + w]
+            for x in range(w):
+                o[x] = c[x]
+            for d in range(1, a + 1):
+                lo, hi = pad[y, ra - d : ra - d + w], pad[y, ra + d : ra + d + w]
+                if dilate:  # selects rather than max(): the compiler vectorises them
+                    for x in range(w):
+                        e = lo[x] if lo[x] > hi[x] else hi[x]
+                        o[x] = o[x] if o[x] > e else e
+                else:
+                    for x in range(w):
+                        e = lo[x] if lo[x] < hi[x] else hi[x]
+                        o[x] = o[x] if o[x] < e else e
+    for y in range(h):
+        o = out[y]
+        first = True
+        for i in range(row_width.size):
+            j = row_width[i]
+            if j < 0:
+                continue
+            s = hb[j, y + i]
+            if first:
+                for x in range(w):
+                    o[x] = s[x]
+                first = False
+            elif dilate:
+                for x in range(w):
+                    o[x] = o[x] if o[x] > s[x] else s[x]
+            else:
+                for x in range(w):
+                    o[x] = o[x] if o[x] < s[x] else s[x]
+        if first:
+            for x in range(w):
+                o[x] = fill
+
+
+def open_close(m: np.ndarray, widths: np.ndarray, row_width: np.ndarray) -> None:
+    """``cv2.morphologyEx`` opening, then closing, of the 0/1 uint8 mask ``m`` in place (see
+    :func:`binary_morph` for the element: ``widths``, ``row_width``)."""
+    h, w = m.shape
+    k = row_width.size
+    ra = 0
+    for i in range(widths.size):
+        ra = max(ra, widths[i])
+    pad = np.empty((h + k - 1, w + 2 * ra), np.uint8)
+    hb = np.empty((widths.size, h + k - 1, w), np.uint8)
+    tmp = np.empty((h, w), np.uint8)
+    binary_morph(m, widths, row_width, False, 1.0, pad, hb, tmp)
+    binary_morph(tmp, widths, row_width, True, 0.0, pad, hb, m)
+    binary_morph(m, widths, row_width, True, 0.0, pad, hb, tmp)
+    binary_morph(tmp, widths, row_width, False, 1.0, pad, hb, m)

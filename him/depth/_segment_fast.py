@@ -18,6 +18,8 @@ import cv2
 import numpy as np
 
 from him.depth import _mask_kernels as mk
+from him.depth import _palm_kernels as pk
+from him.depth import _segment_fused_kernels as fk
 from him.depth import _segment_kernels as sk
 from him.depth._kernels import resolve_backend
 from him.depth._numba import compile_kernels
@@ -31,6 +33,7 @@ __all__ = [
     "median_depth",
     "near_mask",
     "ring_counts",
+    "segment_mask",
     "skin_median",
     "skin_u8",
 ]
@@ -52,14 +55,23 @@ def _compiled() -> SimpleNamespace | None:
             sk.kth_smallest,
             sk.median_of,
             sk.largest_component,
+            sk._root,
+            sk.largest_component_runs,
             sk.ring_background,
-            sk.palm_start,
-            sk._edt,
-            sk.palm_circle,
+            pk.palm_start,
+            pk._edt,
+            pk.palm_circle,
             mk.binary_median,
             mk.gaussian_density,
-            sk.palm_fit,
+            pk.palm_fit,
             sk.near_mask,
+            mk.binary_morph,
+            mk.open_close,
+            fk.kth_of,
+            fk.median_select,
+            fk._window,
+            fk.segment_mask,
+            fk.ring_counts_se,
         )
     )
 
@@ -150,7 +162,7 @@ def median_depth(z: np.ndarray, mask: np.ndarray) -> float | None:
     k = kernels()
     if k is None:
         return None
-    return float(k.median_of(z, mask, np.empty(z.size, np.float32)))
+    return float(k.median_select(z, mask, np.empty(z.size, np.float32)))
 
 
 def largest_component(mask_u8: np.ndarray) -> tuple[np.ndarray, int] | None:
@@ -159,9 +171,7 @@ def largest_component(mask_u8: np.ndarray) -> tuple[np.ndarray, int] | None:
     if k is None:
         return None
     out = np.empty(mask_u8.shape, bool)
-    labels = np.empty(mask_u8.shape, np.int32)
-    area = k.largest_component(mask_u8, labels, np.empty(mask_u8.size + 1, np.int32), out)
-    return out, int(area)
+    return out, int(k.largest_component_runs(mask_u8, out))
 
 
 def ring_counts(
@@ -171,11 +181,144 @@ def ring_counts(
     k = kernels()
     if k is None:
         return None
-    ring = cv2.dilate(hand.view(np.uint8), kernel)
-    near = cv2.dilate(np.multiply(z, hand, dtype=np.float32), kernel)
+    elem = _element(kernel)
+    if elem is None or not _morph_matches(elem[2]):
+        return None
     s = skin if skin is not None else np.zeros((1, 1), bool)
-    n_ring, n_bg = k.ring_background(ring, hand, near, z, s, skin is not None, np.float32(step))
+    n_ring, n_bg = k.ring_counts_se(hand, z, s, skin is not None, elem[0], elem[1], np.float32(step))
     return int(n_ring), int(n_bg)
+
+
+_elements: dict[bytes, tuple[np.ndarray, np.ndarray, bytes] | None] = {}
+
+
+def _element(kernel: np.ndarray) -> tuple[np.ndarray, np.ndarray, bytes] | None:
+    """A structuring element as :func:`him.depth._mask_kernels.binary_morph` takes it: ``(widths,
+    row_width, key)``, or None when it is not a square of odd side whose rows are centred runs."""
+    e = np.ascontiguousarray(kernel, np.uint8)
+    key = e.tobytes() + bytes(str(e.shape), "ascii")
+    if key in _elements:
+        return _elements[key]
+    out = None
+    k = e.shape[0]
+    if e.ndim == 2 and e.shape == (k, k) and k % 2 == 1:
+        half = []
+        for row in e != 0:
+            nz = np.flatnonzero(row)
+            centred = nz.size == 0 or (nz[0] + nz[-1] == k - 1 and nz.size == nz[-1] - nz[0] + 1)
+            if not centred:
+                half = None
+                break
+            half.append(-1 if nz.size == 0 else int(nz.size // 2))
+        if half is not None and max(half) >= 0:
+            widths = np.array(sorted({a for a in half if a >= 0}), np.int64)
+            rows = np.array([-1 if a < 0 else int(np.searchsorted(widths, a)) for a in half], np.int64)
+            widths.flags.writeable = rows.flags.writeable = False
+            out = (widths, rows, key)
+    _elements[key] = out
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _morph_matches(key: bytes) -> bool:
+    """Whether the compiled dilation and erosion by the element ``key`` (of :func:`_element`) and the
+    opening then closing give OpenCV's results on random masks of a few sizes (the frame's edges
+    included)."""
+    kk = _compiled()
+    widths, rows, _ = _elements[key]
+    se = np.frombuffer(key[: rows.size**2], np.uint8).reshape(rows.size, rows.size)
+    rng = np.random.default_rng(rows.size)
+    for h, w in ((1, 1), (3, 40), (37, 53), (64, 7)):
+        for p in (0.2, 0.5, 0.8):
+            m = (rng.random((h, w)) < p).astype(np.uint8)
+            ref = cv2.morphologyEx(cv2.morphologyEx(m, cv2.MORPH_OPEN, se), cv2.MORPH_CLOSE, se)
+            got = m.copy()
+            kk.open_close(got, widths, rows)
+            z = (rng.random((h, w)) * m).astype(np.float32)
+            pad = rows.size - 1, w + 2 * int(widths.max())
+            near = np.empty((h, w), np.float32)
+            kk.binary_morph(
+                z,
+                widths,
+                rows,
+                True,
+                0.0,
+                np.empty((h + pad[0], pad[1]), np.float32),
+                np.empty((widths.size, h + pad[0], w), np.float32),
+                near,
+            )
+            if not (np.array_equal(got, ref) and np.array_equal(near, cv2.dilate(z, se))):
+                log.debug("compiled morphology differs from OpenCV's for a %d x %d element", *se.shape)
+                return False
+    return True
+
+
+@functools.lru_cache(maxsize=64)
+def _ellipse_element(k: int) -> tuple[np.ndarray, np.ndarray, bytes] | None:
+    return _element(cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k)))
+
+
+def segment_mask(
+    z: np.ndarray,
+    rgb: np.ndarray | None,
+    lim: tuple[float, float, float, float, float],
+    k_median: int,
+    near_k: int,
+    t: float,
+    min_area: int,
+) -> tuple[int, np.ndarray | None, np.ndarray, float, int, float] | None:
+    """The mask steps of :func:`him.depth.segment.segment_hand` in one compiled call
+    (:func:`him.depth._segment_fused_kernels.segment_mask`), or None where a step's kernel is not used.
+
+    Args:
+        z: (H, W) float32 depth, metres; rgb: (H, W, 3) uint8 colour or None.
+        lim: Cr low, Cr high, Cb low, Cb high, smallest chroma; k_median: the median filter's and the
+            opening's window side (odd; 1: neither).
+        near_k, t: Eq. 17's ``near_outliers_px`` and ``T``; min_area: the smallest hand, pixels.
+
+    Returns:
+        ``(code, skin or None, hand, V, area, z_hand)`` (see the kernel).
+    """
+    k = kernels()
+    if k is None:
+        return None
+    h, w = z.shape
+    if k_median > 1:
+        elem = _ellipse_element(k_median)
+        if elem is None or not _morph_matches(elem[2]):
+            return None
+        widths, rows = elem[0], elem[1]
+    else:
+        widths = rows = np.zeros(0, np.int64)
+    hand = np.empty((h, w), bool)
+    if rgb is not None:
+        if not _skin_matches(w) or (k_median > 1 and not _median_matches(k_median)):
+            return None
+        r, g, b = cv2.split(np.ascontiguousarray(rgb))
+        skin = np.empty((h, w), bool)
+    else:
+        r = g = b = np.zeros((1, 1), np.uint8)
+        skin = np.zeros((1, 1), bool)
+    lims = np.array((*lim[:4], lim[4] ** 2), np.float64)
+    code, v, area, z_hand = k.segment_mask(
+        z,
+        r,
+        g,
+        b,
+        rgb is not None,
+        YCBCR_MATRIX,
+        YCBCR_OFFSET,
+        lims,
+        k_median,
+        near_k,
+        t,
+        widths,
+        rows,
+        min_area,
+        skin,
+        hand,
+    )
+    return int(code), skin if rgb is not None else None, hand, max(float(v), 0.0), int(area), float(z_hand)
 
 
 def _taps(sigma: float) -> int:

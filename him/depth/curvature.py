@@ -20,6 +20,10 @@ the paper's largest disc (3 cm) on a Kinect v1 hand at 0.6 m (29 px), and more t
 half-diagonal of a 640 × 480 frame. :func:`contour_disc_fractions` refuses larger radii;
 :func:`him.depth.features.kinect_features` reports such a frame as not valid.
 
+:func:`contour_curvature_histogram` gives the histograms of the contour with every step but OpenCV's
+smoothing and gradient in two compiled calls (:func:`him.depth._contour_kernels.contour_window` and
+:func:`~him.depth._contour_kernels.contour_curvature`).
+
 The compiled path needs numba (``cache=True``; where no cache directory is writable it compiles per
 process, seconds on first use) and discs of at most 64 px; ``HIM_DEPTH_BACKEND=numpy`` forces numpy.
 """
@@ -45,6 +49,7 @@ from him.errors import InvalidInputError
 __all__ = [
     "MAX_DISC_RADIUS_PX",
     "MAX_N_BINS",
+    "contour_curvature_histogram",
     "contour_disc_fractions",
     "curvature_features",
     "curvature_histogram",
@@ -158,6 +163,7 @@ def _disc_sums_numpy(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii:
 @functools.lru_cache(maxsize=1)
 def _compiled_tables() -> SimpleNamespace | None:
     """The compiled disc sums, or None without numba or where their disc kernels differ from numpy's."""
+    from him.depth import _contour_kernels as ck
     from him.depth import _disc_kernels as dk
     from him.depth import _histogram_kernels as hk
 
@@ -169,10 +175,15 @@ def _compiled_tables() -> SimpleNamespace | None:
             dk.edge_counts,
             dk.disc_sums_table,
             dk.disc_fractions,
-            dk.contour_samples,
-            dk.window_fractions,
+            ck.contour_samples,
+            ck.window_fractions,
             hk.fraction_histogram,
             hk.sector_maxima,
+            hk.polar,
+            hk.distance_vector,
+            ck.contour_window,
+            ck.gradient_at,
+            ck.contour_curvature,
         )
     )
     if k is None:
@@ -396,3 +407,56 @@ def curvature_histogram(f: np.ndarray, n_bins: int, kernels: SimpleNamespace | N
     b += np.arange(-1, f.shape[0] * n_bins - 1, n_bins)[:, None]  # radius u counts in row u
     out.ravel()[:] = np.bincount(b.ravel(), minlength=out.size)
     return out / f.shape[1]
+
+
+@functools.lru_cache(maxsize=1)
+def _norms_match() -> bool:
+    """Whether the compiled float32 ``hypot`` of the gradients gives numpy's bits (on the gradients of
+    smoothed random masks and on random values)."""
+    k = _compiled_tables()
+    rng = np.random.default_rng(22)
+    m = (rng.random((40, 60)) < 0.5).astype(np.float32)
+    smooth = cv2.GaussianBlur(m, (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
+    images = [cv2.Sobel(smooth, cv2.CV_32F, dx, 1 - dx, ksize=3) for dx in (1, 0)]
+    images.append(rng.normal(0, 1e3, (40, 60)).astype(np.float32))
+    images.append(rng.normal(0, 1e-3, (40, 60)).astype(np.float32))
+    v, u = (a.ravel() for a in np.indices((40, 60)))
+    for a, b in ((images[0], images[1]), (images[2], images[3]), (images[3], images[0])):
+        gu, gv, norm = (
+            np.empty(u.size, np.float32),
+            np.empty(u.size, np.float32),
+            np.empty(u.size, np.float32),
+        )
+        k.gradient_at(a, b, u, v, gu, gv, norm)
+        if not np.array_equal(norm, np.hypot(a[v, u], b[v, u])):
+            log.debug("compiled float32 hypot differs from numpy's; the curvature features use numpy")
+            return False
+    return True
+
+
+def contour_curvature_histogram(
+    mask: np.ndarray, pts: np.ndarray, radii: np.ndarray, n_bins: int, kernels: SimpleNamespace | None = None
+) -> np.ndarray:
+    """``curvature_histogram(disc_fractions_at(mask, pts, radii), n_bins)``, (U, n_bins) float64, with
+    every step but OpenCV's smoothing and gradient in two compiled calls where they are available.
+
+    Args:
+        mask: (H, W) bool or 0/1 uint8 hand mask.
+        pts: (n, 2) int64 contour points (u, v) inside the mask, n >= 1.
+        radii: (U,) float64 radii in (0, :data:`MAX_DISC_RADIUS_PX`], at most 256.
+        n_bins: N, in [2, :data:`MAX_N_BINS`].
+        kernels: :func:`feature_kernels` when the caller has them (looked up otherwise).
+    """
+    k = kernels if kernels is not None else feature_kernels()
+    r_max = float(radii.max())
+    m_px = int(np.ceil(r_max + 0.5))
+    if k is None or m_px > _TABLE_MAX_PX or not _norms_match():
+        return curvature_histogram(disc_fractions_at(mask, pts, radii, k), n_bins, k)
+    pad = m_px + 1
+    big, window, u, v = k.contour_window(mask, pts, int(np.ceil(r_max)) + 2, pad)
+    smooth = cv2.GaussianBlur(window, (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
+    gu = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_CONSTANT)
+    gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)
+    out = np.empty((radii.size, n_bins))
+    k.contour_curvature(big, u, v, gu, gv, pad, *_tables(k, radii, m_px), n_bins, out)
+    return out

@@ -51,10 +51,9 @@ from him.depth.camera import CameraIntrinsics, check_intrinsics
 from him.depth.curvature import (
     MAX_DISC_RADIUS_PX,
     MAX_N_BINS,
+    contour_curvature_histogram,
     contour_disc_fractions,
     curvature_features,
-    curvature_histogram,
-    disc_fractions_at,
     feature_kernels,
     metric_radius_px,
 )
@@ -246,12 +245,17 @@ def _distance(
 ) -> np.ndarray:
     """:func:`distance_features` of checked arguments: ``pts`` (n, 2) float64 or int64 (u, v)."""
     out = np.zeros(n_sectors)
+    width = 2 * np.pi / n_sectors
+    if kernels is not None and pts.dtype == np.int64 and pts.size and cu.is_integer() and cv.is_integer():
+        reach = int(max(np.abs(pts[:, 0] - cu).max(), np.abs(pts[:, 1] - cv).max()))
+        if _polar_matches(max(64, 1 << max(reach - 1, 0).bit_length())):
+            kernels.distance_vector(pts, cu, cv, width, alignment == "max", out)
+            return out
     du, dv = pts[:, 0] - cu, pts[:, 1] - cv
     d = np.hypot(du, dv)
     if d.size == 0 or d.max() <= 0:
         return out
     theta = np.arctan2(-dv, du)
-    width = 2 * np.pi / n_sectors
     if alignment == "max":
         theta = theta - theta[int(np.argmax(d))] + width / 2
     if kernels is not None:
@@ -260,6 +264,30 @@ def _distance(
     q = np.floor(np.mod(theta, 2 * np.pi) / width).astype(np.int64) % n_sectors
     np.maximum.at(out, q, d)
     return out / d.max()
+
+
+_polar_checked: dict[int, bool] = {}
+
+
+def _polar_matches(reach: int) -> bool:
+    """Whether the compiled polar coordinates of the distance features give numpy's bits at every
+    integer offset of at most ``reach`` pixels from an integer centre (all a contour can have in a frame
+    up to ``reach`` pixels wide or high); False without the compiled kernels. Checked once per ``reach``
+    (a power of two: a few values)."""
+    k = feature_kernels()
+    if k is None:
+        return False
+    if reach not in _polar_checked:
+        side = 2 * reach + 1
+        pts = np.stack(np.meshgrid(np.arange(side), np.arange(side), indexing="ij"), -1).reshape(-1, 2)
+        d, theta = np.empty(pts.shape[0]), np.empty(pts.shape[0])
+        k.polar(pts, float(reach), float(reach), d, theta)
+        du, dv = pts[:, 0] - float(reach), pts[:, 1] - float(reach)
+        same = np.array_equal(d, np.hypot(du, dv)) and np.array_equal(theta, np.arctan2(-dv, du))
+        if not same:
+            logger.debug("compiled hypot or atan2 differs from numpy's; the distance features use numpy")
+        _polar_checked[reach] = bool(same)
+    return _polar_checked[reach]
 
 
 def kinect_features(
@@ -306,8 +334,7 @@ def kinect_features(
     k = feature_kernels()
     vector = np.empty(p.n_features)
     vector[: p.n_sectors] = _distance(contour, *seg.center, p.n_sectors, p.alignment, k)
-    curv = curvature_histogram(disc_fractions_at(seg.mask, contour, radii_px, k), p.n_bins, k)
-    vector[p.n_sectors :] = curv.ravel()
+    vector[p.n_sectors :] = contour_curvature_histogram(seg.mask, contour, radii_px, p.n_bins, k).ravel()
     return KinectFeatures(vector, True, "", seg)
 
 

@@ -321,6 +321,42 @@ def _largest_component(mask_u8: np.ndarray) -> tuple[np.ndarray, int]:
     return labels == best, int(stats[best, cv2.CC_STAT_AREA])
 
 
+_NO_DEPTH = "no valid depth pixels (all 0 = no reading)"
+_NO_SKIN = "no skin pixels (Cr, Cb and chroma in range) with a valid depth"
+
+
+def _mask_steps(
+    z: np.ndarray, c: np.ndarray | None, lim: tuple[float, float, float, float, float], p: SegmentationParams
+) -> tuple[np.ndarray | None, np.ndarray | None, float, int, float]:
+    """Steps 1–3 of the module docstring and the hand's median depth, step by step:
+    ``(hand, skin, V, area, z_hand)``; ``hand`` None when there is no valid depth (``skin`` None) or no
+    skin with one (``skin`` the skin mask); ``z_hand`` −1 when the hand has no reading (or is smaller
+    than ``min_area_px``)."""
+    skin = None if c is None else _skin(c, lim, p.smoothing_px)
+    valid = z > 0
+    if not valid.any():
+        return None, None, 0.0, 0, -1.0
+    if skin is not None and not (skin & valid).any():
+        return None, skin, 0.0, 0, -1.0
+    fast = _fast.near_mask(z, skin, p.near_outliers_px, p.depth_threshold_m)
+    if fast is None:
+        near, v_near = _depth_mask(z, valid, p.depth_threshold_m, p.near_outliers_px, skin)
+        fast = (near if skin is None else near & skin).view(np.uint8), v_near
+    m_u8, v_near = fast
+    if p.smoothing_px > 1:
+        kernel = _ellipse(p.smoothing_px)
+        m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_OPEN, kernel)
+        m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_CLOSE, kernel)
+    hand, area = _largest_component(m_u8)
+    if area < p.min_area_px:
+        return hand, skin, v_near, area, -1.0
+    z_hand = _fast.median_depth(z, hand)  # of the pixels with a reading (closing may add others)
+    if z_hand is None:
+        read = hand & (z > 0)
+        z_hand = float(np.median(z[read])) if read.any() else -1.0
+    return hand, skin, v_near, area, z_hand
+
+
 def segment_hand(
     depth: npt.ArrayLike,
     rgb: npt.ArrayLike | None,
@@ -352,31 +388,23 @@ def segment_hand(
     shape = z.shape
     if intrinsics.shape != shape:
         raise InvalidInputError(f"intrinsics are for an image of shape {intrinsics.shape}, depth has {shape}")
-    skin = None
-    if rgb is not None:
-        lim = (*p.skin_cr_range, *p.skin_cb_range, p.skin_min_chroma)
-        skin = _skin(_check_rgb(rgb, shape), lim, p.smoothing_px)
-    valid = z > 0
-    if not valid.any():
-        return _invalid(shape, "no valid depth pixels (all 0 = no reading)")
-    if skin is not None and not (skin & valid).any():
-        return _invalid(shape, "no skin pixels (Cr, Cb and chroma in range) with a valid depth")
-    fast = _fast.near_mask(z, skin, p.near_outliers_px, p.depth_threshold_m)
-    if fast is None:
-        near, v_near = _depth_mask(z, valid, p.depth_threshold_m, p.near_outliers_px, skin)
-        fast = (near if skin is None else near & skin).view(np.uint8), v_near
-    m_u8, v_near = fast
-    if p.smoothing_px > 1:
-        kernel = _ellipse(p.smoothing_px)
-        m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_OPEN, kernel)
-        m_u8 = cv2.morphologyEx(m_u8, cv2.MORPH_CLOSE, kernel)
-    hand, area = _largest_component(m_u8)
+    c = None if rgb is None else _check_rgb(rgb, shape)
+    lim = (*p.skin_cr_range, *p.skin_cb_range, p.skin_min_chroma)
+    fused = _fast.segment_mask(
+        z, c, lim, p.smoothing_px, p.near_outliers_px, p.depth_threshold_m, p.min_area_px
+    )
+    if fused is not None:
+        code, skin, hand, v_near, area, z_hand = fused
+        if code == 1:
+            return _invalid(shape, _NO_DEPTH)
+        if code == 2:
+            return _invalid(shape, _NO_SKIN)
+    else:
+        hand, skin, v_near, area, z_hand = _mask_steps(z, c, lim, p)
+        if hand is None:
+            return _invalid(shape, _NO_DEPTH if skin is None else _NO_SKIN)
     if area < p.min_area_px:
         return _invalid(shape, f"hand mask has {area} pixels, fewer than min_area_px={p.min_area_px}", v_near)
-    z_hand = _fast.median_depth(z, hand)  # of the pixels with a reading (closing may add others)
-    if z_hand is None:
-        read = hand & (z > 0)
-        z_hand = float(np.median(z[read])) if read.any() else -1.0
     if z_hand < 0:
         return _invalid(shape, "hand mask has no pixel with a depth reading", v_near)
     reason = hand_like_reason(

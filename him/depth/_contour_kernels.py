@@ -6,6 +6,9 @@ numba: from the contour's smoothed gradient to the histogram, exact as the numpy
   and the disc sums (:mod:`him.depth._disc_kernels`);
 * :func:`contour_window` and :func:`contour_curvature` (with :func:`gradient_at`) run every step of
   :func:`him.depth.curvature.disc_fractions_at` but OpenCV's smoothing and gradient, and the histogram.
+
+Kernels named below without a module (``disc_fractions``, ``disc_tables``, ``disc_sums_table``) are
+:mod:`him.depth._disc_kernels`'s.
 """
 
 from __future__ import annotations

@@ -8,6 +8,9 @@ numba, called by :mod:`him.depth._segment_fast`; each gives the bits of the step
   component and its median depth in one call.
 * :func:`ring_counts_se`: :func:`him.depth._segment_kernels.ring_background` with OpenCV's two
   dilations, in the hand's bounding box.
+
+Kernels named below without a module (``median_of``, ``skin_u8``, ``near_mask``, ``ring_background``)
+are :mod:`him.depth._segment_kernels`'s.
 """
 
 from __future__ import annotations

@@ -232,7 +232,8 @@ def test_an_interrupt_swallowed_by_a_finaliser_still_stops_generation(tmp_path, 
 def test_interrupting_a_real_run(tmp_path, n_jobs, sig, code):
     """Ctrl-C (SIGINT to the process group) or SIGTERM during `him generate`: no traceback, no staging."""
     out = tmp_path / "ds"
-    cmd = [sys.executable, "-m", "him.cli", "generate", "--out", str(out), "--subjects", "2", "--reps", "1"]
+    # a run of several seconds, so the signal lands inside it however fast the machine generates
+    cmd = [sys.executable, "-m", "him.cli", "generate", "--out", str(out), "--subjects", "4", "--reps", "2"]
     proc = subprocess.Popen(
         [*cmd, "--n-jobs", n_jobs, "-q"],
         stderr=subprocess.PIPE,

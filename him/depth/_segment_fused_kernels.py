@@ -2,15 +2,15 @@
 numba, called by :mod:`him.depth._segment_fast`; each gives the bits of the step-by-step kernels of
 :mod:`him.depth._segment_kernels` and :mod:`him.depth._mask_kernels` (and so of numpy and OpenCV).
 
-* :func:`median_select`: :func:`him.depth._segment_kernels.median_of` by a radix selection on the
-  float32 bits (:func:`kth_of`).
+* :func:`median_select`: ``np.median`` of the hand's readings (its float32 mean of the two middle
+  values) by a radix selection on the float32 bits (:func:`kth_of`).
 * :func:`segment_mask`: the skin test, its median, Eq. 17, the opening and closing, the largest
   component and its median depth in one call.
-* :func:`ring_counts_se`: :func:`him.depth._segment_kernels.ring_background` with OpenCV's two
-  dilations, in the hand's bounding box.
+* :func:`ring_counts_se`: the count of the ring around the mask and of the background in it
+  (:func:`him.depth.plausibility.hand_like_reason`) with OpenCV's two dilations, in the hand's
+  bounding box.
 
-Kernels named below without a module (``median_of``, ``skin_u8``, ``near_mask``, ``ring_background``)
-are :mod:`him.depth._segment_kernels`'s.
+Kernels named below without a module (``skin_u8``, ``near_mask``) are :mod:`him.depth._segment_kernels`'s.
 """
 
 from __future__ import annotations
@@ -67,7 +67,8 @@ def kth_of(vals: np.ndarray, n: int, k: int, bits: np.ndarray) -> np.float32:
 
 
 def median_select(z: np.ndarray, mask: np.ndarray, buf: np.ndarray) -> np.float32:
-    """:func:`median_of` by :func:`kth_of` (the same order statistics, so the same bits)."""
+    """``np.median(z[mask & (z > 0)])`` for float32 ``z`` (−1 when empty), by :func:`kth_of` (the same
+    order statistics, so the same bits); ``buf``: (H·W,) scratch."""
     h, w = z.shape
     n = 0
     for y in range(h):
@@ -208,9 +209,11 @@ def ring_counts_se(
     row_width: np.ndarray,
     step: np.float32,
 ) -> tuple[int, int]:
-    """:func:`ring_background` with its two dilations (of the hand, of the depth on the hand) by the
-    element ``widths``, ``row_width`` (:func:`~him.depth._mask_kernels.binary_morph`), in one call; the
-    depth's only where the ring is.
+    """Pixels of the ring (the hand's dilation, not the hand) and the background among them (no reading,
+    at least ``step`` behind the dilated depth of the hand, a float32 sum, or with ``use_skin`` not
+    skin), with the two dilations (of the hand, of the depth on the hand) by the element ``widths``,
+    ``row_width`` (:func:`~him.depth._mask_kernels.binary_morph`) in one call; the depth's only where
+    the ring is.
 
     Only the hand's bounding box grown by the element's half-size is filtered: the ring lies in it, and
     outside it both images are 0, as the dilations' border is.
@@ -239,8 +242,7 @@ def ring_counts_se(
         ring,
     )
     # The dilation of the depth on the hand at the ring's pixels only (the largest z · hand, a float32
-    # product, 0 off the hand, of the element's window, the frame's outside left out), and the counts of
-    # ring_background.
+    # product, 0 off the hand, of the element's window, the frame's outside left out), and the counts.
     r = k // 2
     n_ring = 0
     n_bg = 0

@@ -6,15 +6,12 @@ rounds otherwise, the numpy path runs):
 
 * :func:`skin_u8`: Eq. 16 as numpy's ``rgb @ M.T + offset`` evaluates it (a fused multiply-add chain
   per component, as the BLAS kernel does), then the skin test, as 0/255 for the median filter.
-* :func:`kth_smallest`: an order statistic of the selected pixels (``np.partition``), and
-  :func:`median_of` with ``np.median``'s float32 mean of the two middle values; :func:`near_mask`:
+* :func:`kth_smallest`: an order statistic of the selected pixels (``np.partition``); :func:`near_mask`:
   Eq. 17's mask from the order statistic, with the skin, in one call.
 * :func:`largest_component`: 8-connected labelling in raster order (a component is numbered by its
   first pixel, as ``cv2.connectedComponentsWithStats`` numbers them) and the largest one, ties to the
   first; :func:`largest_component_runs` the same on the runs of the rows (a union-find of a few
   hundred runs rather than of every pixel).
-* :func:`ring_background`: the count of the ring around the mask and of the background in it
-  (:func:`him.depth.plausibility.hand_like_reason`), in one pass over OpenCV's two dilations.
 
 The passes fused into one call are in :mod:`him.depth._segment_fused_kernels`, the palm circle's
 kernels in :mod:`him.depth._palm_kernels`, the Gaussian density and the median filter of the skin
@@ -31,9 +28,7 @@ __all__ = [
     "kth_smallest",
     "largest_component",
     "largest_component_runs",
-    "median_of",
     "near_mask",
-    "ring_background",
     "skin_u8",
     "ycbcr_values",
 ]
@@ -117,27 +112,6 @@ def kth_smallest(z: np.ndarray, sel: np.ndarray, use_sel: bool, k: int, buf: np.
         return np.float32(-1.0)
     k = min(k, n - 1)
     return np.partition(buf[:n], k)[k]
-
-
-def median_of(z: np.ndarray, mask: np.ndarray, buf: np.ndarray) -> np.float32:
-    """``np.median(z[mask & (z > 0)])`` for float32 ``z`` (−1 when empty); ``buf``: (H·W,) scratch."""
-    h, w = z.shape
-    n = 0
-    for y in range(h):
-        for x in range(w):
-            if mask[y, x] and z[y, x] > 0:
-                buf[n] = z[y, x]
-                n += 1
-    if n == 0:
-        return np.float32(-1.0)
-    part = np.partition(buf[:n], n // 2)
-    hi = part[n // 2]
-    if n % 2:
-        return hi
-    lo = part[0]
-    for i in range(1, n // 2):
-        lo = max(lo, part[i])
-    return np.float32(lo + hi) / np.float32(2.0)
 
 
 def largest_component(m: np.ndarray, labels: np.ndarray, parent: np.ndarray, out: np.ndarray) -> int:
@@ -261,30 +235,6 @@ def largest_component_runs(m: np.ndarray, out: np.ndarray) -> int:
             for x in range(ra[i], rb[i] + 1):
                 out[ry[i], x] = True
     return area[top]
-
-
-def ring_background(
-    ring: np.ndarray,
-    hand: np.ndarray,
-    near: np.ndarray,
-    z: np.ndarray,
-    skin: np.ndarray,
-    use_skin: bool,
-    step: np.float32,
-) -> tuple[int, int]:
-    """Pixels of the ring (``ring`` nonzero and not ``hand``) and the background among them: no reading,
-    at least ``step`` behind ``near`` (float32 sum), or (with ``use_skin``) not skin."""
-    h, w = z.shape
-    n_ring = 0
-    n_bg = 0
-    for y in range(h):
-        for x in range(w):
-            if ring[y, x] and not hand[y, x]:
-                n_ring += 1
-                zz = z[y, x]
-                if zz == 0 or zz >= near[y, x] + step or (use_skin and not skin[y, x]):
-                    n_bg += 1
-    return n_ring, n_bg
 
 
 def near_mask(

@@ -2,7 +2,8 @@
 
 Run ``python benchmarks/bench_realism.py [--quick] [--only emg] [--dataset DIR]``.
 
-One function per section, each printing its own table:
+One function per section, each printing its own table (the statistics are computed by
+:mod:`_realism_measures`):
 
 * ``emg`` (:func:`emg_section`): the real Myo armband recordings of ``../shared/data/real/
   myo_readings_wrist`` (8 bipolar channels, 200 Hz) against synthetic sEMG brought to the same device:
@@ -26,10 +27,11 @@ One function per section, each printing its own table:
   asl_kinect_depth`` (Pugeault & Bowden 2011, user A, mirrored as OpenNI delivers them) against
   synthetic crops rendered now by :class:`teleop.sim.kinect.KinectCamera` on the desk scene, the
   demonstrator performing each motion on the reference hand (frames spread over each trial). Per
-  frame, on a tight square crop of the same size (:data:`DEPTH_CROP_PX`) centred on the hand:
+  frame, on a tight square crop of the same size (:data:`_realism_measures.DEPTH_CROP_PX`) centred on
+  the hand:
 
-  - hand mask from depth: readings within :data:`HAND_DEPTH_MM` of the nearest (2nd percentile)
-    reading, its largest connected component; the silhouette is the mask with its holes filled;
+  - hand mask from depth: readings within :data:`_realism_measures.HAND_DEPTH_MM` of the nearest (2nd
+    percentile) reading, its largest connected component; the silhouette is the mask with its holes filled;
   - plane-residual SD in 3×3 windows whose 9 pixels all lie on the hand (least-squares plane, 6 dof),
     mm; interior pixels (all 4 neighbours on the hand) equal to all 4 neighbours; mask raggedness
     (pixels a 3×3 majority filter changes, per boundary pixel); no-reading pixels inside the silhouette;
@@ -49,109 +51,29 @@ import argparse
 import sys
 import time
 from collections.abc import Callable, Iterable
-from fractions import Fraction
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
-from scipy import signal, stats
+from _realism_measures import (
+    DEPTH_CROP_PX,
+    DEVICE_FS,
+    depth_stats,
+    emg_stats,
+    mask_to,
+    median_frequency,
+    to_device,
+    true_runs,
+)
 
 from him.data.real import list_myo_recordings, load_myo_recording
 from him.data.recording import Recording
 from him.errors import DataFormatError
 from him.motions import REST_LABEL
 
-DEVICE_FS = 200.0
-"""Rate of the real armband, Hz."""
-DEVICE_CHANNELS = 8
-"""Channels of the real armband."""
 CORRELATION_BOUND = 0.15
 """Largest allowed difference between synthetic and real median correlations."""
 MDF_BOUNDS_HZ = (60.0, 130.0)
 """Allowed median frequency of the synthetic signal at its own rate, Hz."""
-
-
-class EmgStats(NamedTuple):
-    """sEMG statistics of a set of recordings (see the module docstring)."""
-
-    adjacent: float
-    opposite: float
-    adjacent_iqr: tuple[float, float]
-    opposite_iqr: tuple[float, float]
-    mdf_device_hz: float
-    mdf_native_hz: float | None
-    kurtosis: float
-    active_rest_ratio: float
-    n_recordings: int
-    n_channels: int
-    fs: float
-
-
-def to_device(
-    x: np.ndarray, fs: float, n_channels: int = DEVICE_CHANNELS, fs_out: float = DEVICE_FS
-) -> np.ndarray:
-    """Every ``C / n_channels``-th channel of ``x`` ((n, C) float), resampled from ``fs`` to ``fs_out``."""
-    step = x.shape[1] // n_channels
-    if step < 1 or x.shape[1] % n_channels:
-        raise ValueError(f"{x.shape[1]} channels cannot be thinned to {n_channels}")
-    y = x[:, ::step].astype(np.float64)
-    if fs == fs_out:
-        return y
-    r = Fraction(fs_out / fs).limit_denominator(1000)
-    return signal.resample_poly(y, r.numerator, r.denominator, axis=0)
-
-
-def _mask_to(mask: np.ndarray, fs: float, n_out: int, fs_out: float) -> np.ndarray:
-    idx = np.minimum((np.arange(n_out) * (fs / fs_out)).astype(np.int64), mask.size - 1)
-    return mask[idx]
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    d = np.diff(np.r_[0, mask.astype(np.int8), 0])
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
-
-
-def _mdf(x: np.ndarray, fs: float) -> np.ndarray:
-    f, p = signal.welch(x, fs=fs, nperseg=min(256 if fs <= 500 else 1024, x.shape[0]), axis=0)
-    c = np.cumsum(p, axis=0)
-    return f[np.argmax(c >= c[-1] / 2, axis=0)]
-
-
-def emg_stats(
-    signals: Iterable[tuple[np.ndarray, np.ndarray, float]], native_fs: float | None = None
-) -> EmgStats:
-    """Statistics of ``(x, active, fs)`` recordings: (n, C) signal, (n,) bool active mask, rate in Hz.
-
-    The ring's channels are in order around the forearm; opposite means ``C / 2`` apart.
-    """
-    adj, opp, mdf, kurt, ratio = [], [], [], [], []
-    n_rec, n_c, fs_seen = 0, 0, 0.0
-    for x, active, fs in signals:
-        n_rec, n_c, fs_seen = n_rec + 1, x.shape[1], fs
-        c = np.corrcoef(x[active].T)
-        adj += [c[i, (i + 1) % n_c] for i in range(n_c)]
-        opp += [c[i, i + n_c // 2] for i in range(n_c // 2)]
-        for a, b in _runs(active):
-            seg = x[a:b]
-            if seg.shape[0] >= round(0.5 * fs):  # half a second at least
-                mdf.append(np.median(_mdf(seg, fs)))
-                kurt.append(np.median(stats.kurtosis(seg, axis=0)))
-        rest = x[~active]
-        ratio.append(np.median(np.sqrt(np.mean(x[active] ** 2, axis=0) / np.mean(rest**2, axis=0))))
-    q = lambda v: (float(np.percentile(v, 25)), float(np.percentile(v, 75)))  # noqa: E731
-    return EmgStats(
-        float(np.median(adj)),
-        float(np.median(opp)),
-        q(adj),
-        q(opp),
-        float(np.median(mdf)),
-        native_fs,
-        float(np.median(kurt)),
-        float(np.median(ratio)),
-        n_rec,
-        n_c,
-        fs_seen,
-    )
 
 
 def real_myo(quick: bool) -> Iterable[tuple[np.ndarray, np.ndarray, float]]:
@@ -190,10 +112,12 @@ def synthetic_emg(
         uv = rec.emg.astype(np.float32) * np.float32(rec.scale_uV)
         active = rec.emg_label != REST_LABEL
         native_mdf += [
-            float(np.median(_mdf(uv[a:b], rec.fs))) for a, b in _runs(active) if b - a >= rec.fs / 2
+            float(np.median(median_frequency(uv[a:b], rec.fs)))
+            for a, b in true_runs(active)
+            if b - a >= rec.fs / 2
         ]
         y = to_device(uv, rec.fs)
-        yield y, _mask_to(active, rec.fs, y.shape[0], DEVICE_FS), DEVICE_FS
+        yield y, mask_to(active, rec.fs, y.shape[0], DEVICE_FS), DEVICE_FS
 
 
 def emg_section(args: argparse.Namespace) -> None:
@@ -262,101 +186,6 @@ def _fmt(v: object) -> str:
 
 
 # ------------------------------------------------------------------------------------------ depth
-DEPTH_CROP_PX = 72
-"""Side of the tight square crop around the hand, for real and synthetic frames alike (px)."""
-HAND_DEPTH_MM = 120.0
-"""The hand mask: readings within this distance of the nearest reading (mm)."""
-KINECT_FB_PX_M = 580.0 * 0.075
-"""f·b of the Kinect v1 (px·m): the parallax of the projector shadow is f·b (1/z_near − 1/z_far)."""
-
-
-def _hand_mask(d: np.ndarray) -> np.ndarray | None:
-    from scipy import ndimage
-
-    valid = d > 0
-    if valid.sum() < 200:
-        return None
-    near = np.percentile(d[valid], 2)
-    mask = valid & (d < near + HAND_DEPTH_MM)
-    lab, n = ndimage.label(mask)
-    if n == 0:
-        return None
-    sizes = ndimage.sum(mask, lab, range(1, n + 1))
-    return lab == 1 + int(np.argmax(sizes))
-
-
-def _tight(d: np.ndarray) -> np.ndarray | None:
-    """The :data:`DEPTH_CROP_PX` square around the hand mask's centroid (None if it does not fit)."""
-    mask = _hand_mask(d)
-    if mask is None:
-        return None
-    rows, cols = np.nonzero(mask)
-    s = DEPTH_CROP_PX
-    if min(d.shape) < s:
-        return None
-    r0 = int(np.clip(round(rows.mean()) - s // 2, 0, d.shape[0] - s))
-    c0 = int(np.clip(round(cols.mean()) - s // 2, 0, d.shape[1] - s))
-    return d[r0 : r0 + s, c0 : c0 + s]
-
-
-def depth_stats(d: np.ndarray) -> dict[str, float] | None:
-    """The statistics of one (H, W) uint16 mm frame (see the module docstring), or None without a hand."""
-    from scipy import ndimage
-
-    crop = _tight(d)
-    mask = None if crop is None else _hand_mask(crop)
-    whole = _hand_mask(d)
-    if mask is None or whole is None or mask.sum() < 100:
-        return None
-    z = crop.astype(np.float64)
-    k3 = np.ones((3, 3))
-    full = ndimage.correlate(mask.astype(float), k3, mode="constant") == 9
-    xs = np.array([[-1, 0, 1]] * 3, float)
-    s0 = ndimage.correlate(z, k3, mode="constant")
-    s2 = ndimage.correlate(z * z, k3, mode="constant")
-    sx = ndimage.correlate(z, xs, mode="constant")
-    sy = ndimage.correlate(z, xs.T, mode="constant")
-    ssr = s2 - s0 * s0 / 9 - sx * sx / 6 - sy * sy / 6
-    resid = np.sqrt(np.maximum(ssr[full], 0) / 6)
-    nb = ndimage.correlate(mask.astype(float), np.array([[0, 1, 0], [1, 0, 1], [0, 1, 0]]), mode="constant")
-    interior = mask & (nb == 4)
-    eq = np.ones_like(mask)
-    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-        eq &= z == np.roll(z, (dr, dc), axis=(0, 1))
-    majority = ndimage.correlate(mask.astype(float), k3, mode="constant") >= 5
-    boundary = mask & ~ndimage.binary_erosion(mask)
-    sil = ndimage.binary_fill_holes(mask)
-    holes = sil & (crop == 0)
-    shadow = {"left": [], "right": []}
-    pred, behind = [], []
-    # The shadow on the whole frame: a tight crop cuts it off.
-    z_hand = float(np.median(d[whole]))
-    for r in np.flatnonzero(whole.any(axis=1)):
-        cols = np.flatnonzero(whole[r])
-        for side, start, step in (("left", cols[0] - 1, -1), ("right", cols[-1] + 1, 1)):
-            c, n = start, 0
-            while 0 <= c < d.shape[1] and d[r, c] == 0:
-                c, n = c + step, n + 1
-            if 0 <= c < d.shape[1] and d[r, c] > z_hand + HAND_DEPTH_MM:
-                shadow[side].append(n)
-                zb = float(d[r, c])
-                behind.append(zb - z_hand)
-                if n > 0:
-                    pred.append((side, KINECT_FB_PX_M * (1e3 / z_hand - 1e3 / zb)))
-    mean = {k: float(np.mean(v)) if v else 0.0 for k, v in shadow.items()}
-    side = "right" if mean["right"] > mean["left"] else "left"
-    runs = [n for n in shadow[side] if n > 0]
-    return {
-        "resid_mm": float(np.median(resid)) if resid.size else float("nan"),
-        "equal4": float(np.mean(eq[interior])) if interior.any() else float("nan"),
-        "ragged": float(np.sum(majority != mask) / max(boundary.sum(), 1)),
-        "holes": float(holes.sum() / sil.sum()),
-        "shadow_right": 1.0 if side == "right" else 0.0,
-        "shadow_px": float(np.median(runs)) if runs else 0.0,
-        "shadow_pred_px": float(np.median([p for k, p in pred if k == side])) if runs else float("nan"),
-        "behind_m": float(np.median(behind)) / 1e3 if behind else float("nan"),
-        "z_hand_m": z_hand / 1e3,
-    }
 
 
 def real_depth_frames(quick: bool) -> Iterable[np.ndarray]:

@@ -35,7 +35,8 @@ of documented settings: ``threshold_uV`` (the Eq. 12 value clipped to 30–100 �
 ``hold_s``, ``min_duration_s`` and ``wave_ratio``. The best setting is chosen on the first half of the
 subjects and reported on the other half too, so its figures are not only those it was picked for.
 Ranking: targets met, then ``detection − false_rest − split share``, then the smaller median onset
-error.
+error. The settings, their scores pooled over recordings and their ranking are in
+:mod:`_segmentation_scores`.
 
 (b) Real Myo recordings (right hand, session 1; four participants with ``--quick``): each gesture file
 (``gesture_file`` 1–7, about 60 s, rest and the gesture alternating every 5 s, rest first) is
@@ -50,19 +51,28 @@ in counts.
 from __future__ import annotations
 
 import argparse
-import itertools
 import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
+from _segmentation_scores import (
+    DEFAULT,
+    Config,
+    best_setting,
+    pool,
+    rank,
+    report,
+    row,
+    segment_all,
+    settings_grid,
+)
 from tqdm import tqdm
 
 from him.data import MYO_ROOT, is_dataset, list_myo_recordings, load_myo_recording, open_dataset
 from him.emg.filters import filter_emg
-from him.emg.segmentation import calibrate_threshold, segment
+from him.emg.segmentation import segment
 from him.emg.segmentation_eval import (
     SegmentationScore,
     evaluate_cued_segmentation,
@@ -72,145 +82,19 @@ from him.emg.segmentation_eval import (
 from him.errors import HimError
 from him.recognition.trials import segment_recording
 
-TARGET_DETECTION = 0.98
-TARGET_ONSET_S = 0.050
-TARGET_FALSE_REST = 0.01
 DEFAULT_DATASET = Path("/tmp/paper")
-UNCLIPPED = (1e-9, 1e9)  # a clip range that never binds: Eq. 12 as computed
-
-
-class Config(NamedTuple):
-    """One setting of the segmenter: threshold rule and the keywords of :func:`segment`."""
-
-    threshold: str  # "eq12" (clipped to 30–100 per channel, the default) or "eq12_unclipped"
-    window_s: float = 0.05
-    hold_s: float = 0.0125
-    min_duration_s: float = 0.3
-    wave_ratio: float = 0.5
-
-    def label(self) -> str:
-        return (
-            f"T={self.threshold:<14s} window={self.window_s:<6g} hold={self.hold_s:<7g} "
-            f"min_dur={self.min_duration_s:<4g} wave={self.wave_ratio:g}"
-        )
-
-
-DEFAULT = Config("eq12")
-
-
-def _grid(quick: bool, myo: bool) -> list[Config]:
-    thresholds = ("eq12", "eq12_unclipped")
-    if myo:
-        axes = (thresholds, (0.05, 0.2), (0.0125, 0.1), (0.1, 0.5), (0.5,))
-    elif quick:
-        axes = (thresholds, (0.05,), (0.0125,), (0.1, 0.3), (0.5, 0.3))
-    else:
-        axes = (thresholds, (0.025, 0.05), (0.0125, 0.025), (0.1, 0.2, 0.3), (0.5, 0.3))
-    grid = [Config(*c) for c in itertools.product(*axes)]
-    return [DEFAULT, *[c for c in grid if c != DEFAULT]]
-
-
-def _segment_all(
-    x: np.ndarray, fs: float, configs: list[Config], labels: np.ndarray, truth: np.ndarray
-) -> tuple[dict[Config, SegmentationScore], dict[str, float]]:
-    """Score of every config on one filtered signal (n, C)."""
-    thresholds = {
-        "eq12": calibrate_threshold(x, fs),
-        "eq12_unclipped": calibrate_threshold(x, fs, clip_uV=UNCLIPPED),
-    }
-    out = {}
-    for c in configs:
-        segs = segment(
-            x,
-            fs,
-            threshold_uV=thresholds[c.threshold],
-            window_s=c.window_s,
-            hold_s=c.hold_s,
-            min_duration_s=c.min_duration_s,
-            wave_ratio=c.wave_ratio,
-        )
-        out[c] = evaluate_segmentation(segs, truth, x.shape[0], fs, labels=labels)
-    return out, thresholds
-
-
-def _pool(scores: list[SegmentationScore]) -> dict[str, float]:
-    """Figures of several recordings taken together (trials, segments and rest samples pooled)."""
-    n_trials = sum(s.n_trials for s in scores)
-    onset = np.concatenate([s.onset_error_s for s in scores]) if scores else np.zeros(0)
-    offset = np.concatenate([s.offset_error_s for s in scores]) if scores else np.zeros(0)
-    rest_s = sum(s.rest_s for s in scores)
-    false_rest_s = sum(s.false_rest_fraction * s.rest_s for s in scores if s.rest_s > 0)
-    n_false = sum(s.n_false for s in scores)
-    return {
-        "detection": sum(s.n_detected for s in scores) / n_trials if n_trials else float("nan"),
-        "onset": float(np.median(np.abs(onset))) if onset.size else float("nan"),
-        "offset": float(np.median(np.abs(offset))) if offset.size else float("nan"),
-        "onset_pct": np.percentile(onset, [5, 25, 50, 75, 95]) if onset.size else np.full(5, np.nan),
-        "false_rest": false_rest_s / rest_s if rest_s else float("nan"),
-        "false_per_min": n_false / (rest_s / 60.0) if rest_s else float("nan"),
-        "n_false": n_false,
-        "split": sum(s.n_split for s in scores),
-        "merged": sum(s.n_merged for s in scores),
-        "split_share": sum(s.n_split for s in scores) / n_trials if n_trials else 0.0,
-    }
-
-
-def _met(p: dict[str, float]) -> tuple[bool, bool, bool]:
-    return (
-        p["detection"] >= TARGET_DETECTION,
-        p["onset"] <= TARGET_ONSET_S,
-        p["false_rest"] <= TARGET_FALSE_REST,
-    )
-
-
-def _rank(p: dict[str, float]) -> tuple[float, float, float]:
-    onset = p["onset"] if np.isfinite(p["onset"]) else np.inf
-    return (sum(_met(p)), p["detection"] - p["false_rest"] - p["split_share"], -onset)
-
-
-def _row(name: str, p: dict[str, float]) -> str:
-    return (
-        f"{name:>10s}  det {100 * p['detection']:6.1f} %  |onset| {1000 * p['onset']:6.1f} ms  "
-        f"|offset| {1000 * p['offset']:6.0f} ms  false-in-rest {100 * p['false_rest']:6.2f} % "
-        f"({p['n_false']:4d} segs, {p['false_per_min']:5.2f}/min)  "
-        f"split {p['split']:3d}  merged {p['merged']:3d}"
-    )
-
-
-def _verdict(p: dict[str, float]) -> str:
-    names = ("detection ≥ 98 %", "median |onset| ≤ 50 ms", "false in rest ≤ 1 %")
-    return "  ".join(f"{'PASS' if ok else 'MISS'} {n}" for ok, n in zip(_met(p), names, strict=True))
-
-
-def _report(
-    title: str, per_unit: dict[str, dict[Config, SegmentationScore]], config: Config
-) -> dict[str, float]:
-    print(f"\n{title}\n  {config.label()}")
-    for unit, by_cfg in per_unit.items():
-        print(_row(unit, _pool([by_cfg[config]])))
-    overall = _pool([by_cfg[config] for by_cfg in per_unit.values()])
-    print(_row("overall", overall))
-    pct = ", ".join(f"{1000 * v:.0f}" for v in overall["onset_pct"])
-    print(f"  signed onset error, percentiles 5/25/50/75/95: {pct} ms  →  {_verdict(overall)}")
-    return overall
-
-
-def _best(
-    per_unit: dict[str, dict[Config, SegmentationScore]], units: list[str], configs: list[Config]
-) -> Config:
-    return max(configs, key=lambda c: _rank(_pool([per_unit[u][c] for u in units])))
 
 
 def synthetic(dataset: Path, quick: bool) -> None:
     ds = open_dataset(dataset)
     n = min(len(ds), 2) if quick else len(ds)
-    configs = _grid(quick, myo=False)
+    configs = settings_grid(quick, myo=False)
     per_subject: dict[str, dict[Config, SegmentationScore]] = {}
     t0 = time.perf_counter()
     for i in tqdm(range(n), desc="subjects", leave=False):
         rec = ds.read(i, load_frames=False)
         x = filter_emg(rec.emg_uV(), rec.fs)
-        scores, thr = _segment_all(x, rec.fs, configs, rec.emg_label, rec.trials)
+        scores, thr = segment_all(x, rec.fs, configs, rec.emg_label, rec.trials)
         per_subject[f"subject {rec.subject_id}"] = scores
         tqdm.write(
             f"subject {rec.subject_id}: Eq. 12 threshold {thr['eq12_unclipped']:.1f} µV unclipped, "
@@ -221,16 +105,16 @@ def synthetic(dataset: Path, quick: bool) -> None:
         f"\n(a) synthetic data set {dataset}: {n} subjects, {len(configs)} settings, "
         f"{time.perf_counter() - t0:.0f} s"
     )
-    _report("library defaults", per_subject, DEFAULT)
+    report("library defaults", per_subject, DEFAULT)
     units = list(per_subject)
     tune, held = units[: max(1, len(units) // 2)], units[max(1, len(units) // 2) :]
-    best = _best(per_subject, tune, configs)
-    _report(f"best setting, chosen on {', '.join(tune)}", per_subject, best)
+    best = best_setting(per_subject, tune, configs)
+    report(f"best setting, chosen on {', '.join(tune)}", per_subject, best)
     if held:
-        print(_row("held-out", _pool([per_subject[u][best] for u in held])) + f"  ({', '.join(held)})")
+        print(row("held-out", pool([per_subject[u][best] for u in held])) + f"  ({', '.join(held)})")
     print("\n  all settings (pooled over subjects):")
-    for c in sorted(configs, key=lambda c: _rank(_pool([s[c] for s in per_subject.values()])), reverse=True):
-        print("  " + c.label() + " |" + _row("", _pool([s[c] for s in per_subject.values()]))[10:])
+    for c in sorted(configs, key=lambda c: rank(pool([s[c] for s in per_subject.values()])), reverse=True):
+        print("  " + c.label() + " |" + row("", pool([s[c] for s in per_subject.values()]))[10:])
 
 
 Scores = dict[Config, SegmentationScore]
@@ -250,7 +134,7 @@ def _myo_file(path: Path, configs: list[Config]) -> tuple[str, float, list[Score
             tqdm.write(f"{path.name} file {g}: does not start with 3 s of rest, skipped")
             continue
         x = filter_emg(rec.emg[rows].astype(np.float64), fs)
-        scores, _ = _segment_all(x, fs, configs, lab, ground_truth_from_labels(lab))
+        scores, _ = segment_all(x, fs, configs, lab, ground_truth_from_labels(lab))
         (gestures if scores[DEFAULT].n_trials else rest_only).append(scores)
     return rec.attrs["participant"], fs, gestures, rest_only
 
@@ -264,7 +148,7 @@ def _mean_std(values: list[float], scale: float, unit: str, digits: int = 1) -> 
 def myo(root: Path | None, quick: bool) -> None:
     files = [f for f in list_myo_recordings(root) if f.hand == "right" and f.session == 1]
     files = files[:4] if quick else files
-    configs = _grid(quick, myo=True)
+    configs = settings_grid(quick, myo=True)
     per_part: dict[str, dict[Config, list[SegmentationScore]]] = {}
     rest_files: dict[str, dict[Config, list[SegmentationScore]]] = {}
     fs_all = []
@@ -279,15 +163,15 @@ def myo(root: Path | None, quick: bool) -> None:
     )
     units = list(per_part)
     # no targets here: rank by detection − false share of rest − split share only
-    best = max(configs, key=lambda c: _rank(_pool([s for u in units for s in per_part[u][c]]))[1])
+    best = max(configs, key=lambda c: rank(pool([s for u in units for s in per_part[u][c]]))[1])
     for name, c in (("library defaults", DEFAULT), ("best setting (chosen on all participants)", best)):
-        pooled = {u: _pool(per_part[u][c]) for u in units}
-        overall = _pool([s for u in units for s in per_part[u][c]])
-        rest = _pool([s for u in units for s in rest_files[u][c]])
+        pooled = {u: pool(per_part[u][c]) for u in units}
+        overall = pool([s for u in units for s in per_part[u][c]])
+        rest = pool([s for u in units for s in rest_files[u][c]])
         print(f"\n{name}\n  {c.label()}")
         for u in units:
-            print(_row(u, pooled[u]))
-        print(_row("overall", overall))
+            print(row(u, pooled[u]))
+        print(row("overall", overall))
         pct = ", ".join(f"{1000 * v:.0f}" for v in overall["onset_pct"])
         print(f"  signed onset error, percentiles 5/25/50/75/95: {pct} ms")
         print(
@@ -367,7 +251,7 @@ def synthetic_defaults(dataset: Path, quick: bool) -> None:
             )
     print(f"\n(c) library defaults on the synthetic data set {dataset}: {n} subjects")
     for key in scores:
-        print(_row(key, _pool(scores[key])))
+        print(row(key, pool(scores[key])))
     print(f"  identical segments (start, stop, peak) before and after: {same} of {n} subjects")
 
 

@@ -4,11 +4,11 @@ The disc sums are exact: every normalised disc weight (a float32) is a whole mul
 ``2^-FIXED_BITS`` (:data:`FIXED_BITS` = 61; the smallest weight of a disc of at most 512 px has its last
 bit at ``2^-57``), so the weights are summed as int64 integers, without rounding, and only the total is
 rounded, once, to float32. Any order of the additions gives the same bits: the row decomposition here and
-the numpy path of :mod:`him.depth.curvature` agree exactly.
+the numpy path of :mod:`him.depth.disc_sums` agree exactly.
 
-:func:`disc_tables` builds, per radius, the disc kernel of :func:`him.depth.curvature.disc_kernel`
+:func:`disc_tables` builds, per radius, the disc kernel of :mod:`him.depth.disc_sums`
 (float32 coverage normalised by its float32 sum; numpy's pairwise summation is reproduced, and
-:func:`him.depth.curvature` checks the result against numpy before using it) and, per kernel row, the
+:mod:`him.depth.disc_sums` checks the result against numpy before using it) and, per kernel row, the
 cumulative sums of its fixed-point weights along the row. :func:`disc_sums_table` then sums a disc over a
 binary mask row by row: along a row the mask is a few runs, and a run ``[a, b]`` weighs
 ``C[b] − C[a − 1]``, read for 16 radii at once (the radii are the table's last axis, added as int64

@@ -1,4 +1,4 @@
-"""Compiled filters of binary masks for the hand segmentation (:mod:`him.depth.segment`), with numba.
+"""Compiled filters of binary masks for the hand segmentation (:mod:`him.depth.hand_mask`), with numba.
 
 Each kernel gives the bits of the OpenCV call it replaces, and :mod:`him.depth._segment_fast` checks
 that on probe images before using it:

@@ -1,7 +1,7 @@
 """The compiled path of the hand segmentation: :mod:`him.depth._segment_kernels` and
 :mod:`him.depth._mask_kernels` behind checks.
 
-Each function returns what the numpy and OpenCV code of :mod:`him.depth.segment` and
+Each function returns what the numpy and OpenCV code of :mod:`him.depth.hand_mask`, :mod:`him.depth.palm` and
 :mod:`him.depth.plausibility` computes, bit for bit, or None where the compiled path is not available
 (numba missing, ``HIM_DEPTH_BACKEND=numpy``, or a probe of this frame size where the kernel and the
 library it reproduces disagree: a BLAS or an OpenCV build that rounds otherwise), and the caller then
@@ -144,7 +144,7 @@ def kth_smallest(z: np.ndarray, within: np.ndarray | None, k: int) -> float | No
 
 
 def near_mask(z: np.ndarray, within: np.ndarray | None, k: int, t: float) -> tuple[np.ndarray, float] | None:
-    """Eq. 17 AND ``within``: ``(mask (H, W) uint8 0/1, V)`` as :func:`him.depth.segment.depth_mask`
+    """Eq. 17 AND ``within``: ``(mask (H, W) uint8 0/1, V)`` as :func:`him.depth.hand_mask.depth_mask`
     gives them (V = 0.0 and an empty mask when no pixel qualifies), or None without kernels."""
     kk = kernels()
     if kk is None:

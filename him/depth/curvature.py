@@ -5,14 +5,8 @@
 bilinearly half a pixel outside the contour along the outward normal (see :mod:`him.depth.features`).
 
 The disc sums are evaluated only where they are needed, at the bilinear corners of the contour samples
-(a few thousand points, against the whole window that a filter would cover), each once. They are exact:
-every float32 disc weight is a whole multiple of ``2^-61``, so the weights are added as int64 integers
-and only the total is rounded, once, to float32 (a filter response's type), whatever the order of the
-additions (:mod:`him.depth._disc_kernels`). Compiled, a disc is summed along the rows (or the columns,
-whichever cross fewer edges of the mask) as runs of the mask, each weighing the difference of two
-running sums of the kernel row, for 16 radii at once; the numpy path counts each disc's weight-1
-interior from row prefix sums and adds its rim of fractional weights (about ``2πr`` pixels). Both give
-the same bits.
+(a few thousand points, against the whole window that a filter would cover), each once, and exactly
+(:mod:`him.depth.disc_sums`).
 
 Memory and time grow with the disc radius (the window is padded by the largest radius, and a disc's
 rim has about ``2πr`` pixels): radii are limited to :data:`MAX_DISC_RADIUS_PX` = 512 px, about 18 times
@@ -25,15 +19,14 @@ smoothing and gradient in two compiled calls (:func:`him.depth._contour_kernels.
 :func:`~him.depth._contour_kernels.contour_curvature`).
 
 The compiled path needs numba (``cache=True``; where no cache directory is writable it compiles per
-process, seconds on first use) and discs of at most 64 px; ``HIM_DEPTH_BACKEND=numpy`` forces numpy.
+process, seconds on first use) and discs of at most :data:`~him.depth.disc_sums.TABLE_MAX_PX` = 64 px;
+``HIM_DEPTH_BACKEND=numpy`` forces numpy.
 """
 
 from __future__ import annotations
 
 import functools
 import logging
-import threading
-from collections import OrderedDict
 from types import SimpleNamespace
 
 import cv2
@@ -41,9 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from him.depth._checks import check_int
-from him.depth._disc_kernels import FIXED_BITS
-from him.depth._kernels import resolve_backend
-from him.depth._numba import LANES, compile_kernels
+from him.depth.disc_sums import TABLE_MAX_PX, compiled_kernels, disc_sums, feature_kernels, row_tables
 from him.errors import InvalidInputError
 
 __all__ = [
@@ -64,13 +55,6 @@ MAX_DISC_RADIUS_PX = 512.0
 """Largest disc radius in pixels of the curvature features (see the module docstring)."""
 MAX_N_BINS = 1000
 """Largest number of histogram bins of :func:`curvature_features`."""
-_CACHED_GRID_MAX = 128
-"""Radius grids up to this half-size are cached (66 KB each at most); larger ones are rebuilt."""
-_TABLE_MAX_PX = 64
-"""Largest disc half-size summed by the compiled row tables (1 MB per 16 radii); larger: numpy."""
-_TABLE_CACHE_BYTES = 32 << 20
-"""Memory of the row tables kept for the latest hand depths (at most 1 MB each, 0.2 MB for the paper's
-radii at 0.7 m: about 150 hand depths, the least recently used dropped first)."""
 
 
 def metric_radius_px(radius_m: npt.ArrayLike, depth_m: float, fx: float) -> np.ndarray:
@@ -99,166 +83,6 @@ def metric_radius_px(radius_m: npt.ArrayLike, depth_m: float, fx: float) -> np.n
     if not np.all(np.isfinite(r) & (r >= 0)):
         raise InvalidInputError(f"radius_m must be finite radii >= 0 in metres, got {radius_m!r}")
     return r * f / z
-
-
-@functools.lru_cache(maxsize=64)
-def _cached_radius_grid(n: int) -> np.ndarray:
-    y, x = np.mgrid[-n : n + 1, -n : n + 1]
-    return np.hypot(x, y).astype(np.float32)
-
-
-def _radius_grid(n: int) -> np.ndarray:
-    """(2n + 1, 2n + 1) float32 distances of the pixel centres to the centre pixel."""
-    if n <= _CACHED_GRID_MAX:
-        return _cached_radius_grid(n)
-    y, x = np.mgrid[-n : n + 1, -n : n + 1]
-    return np.hypot(x, y).astype(np.float32)
-
-
-def _disc_kernel(radius_px: float) -> np.ndarray:
-    """Anti-aliased disc of radius ``radius_px`` (pixel coverage ≈ clip(r + 0.5 − ρ, 0, 1)), sum 1."""
-    k = np.clip(np.float32(radius_px + 0.5) - _radius_grid(int(np.ceil(radius_px + 0.5))), 0.0, 1.0)
-    return k / k.sum()
-
-
-def _fixed_weights(radius_px: float) -> np.ndarray:
-    """The disc of :func:`_disc_kernel` in int64 units of ``2^-FIXED_BITS`` (exact: see
-    :mod:`him.depth._disc_kernels`)."""
-    return np.rint(_disc_kernel(radius_px).astype(np.float64) * 2.0**FIXED_BITS).astype(np.int64)
-
-
-def _disc_sums_numpy(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """:func:`_disc_sums` with numpy: per disc, its weight-1 interior counted from row prefix sums (one
-    run per row) and its rim of fractional weights summed directly, as integers."""
-    h, w = mask_u8.shape
-    prefix = np.zeros((h, w + 1), dtype=np.int64)
-    np.cumsum(mask_u8, axis=1, dtype=np.int64, out=prefix[:, 1:])
-    flat, pflat = mask_u8.ravel(), prefix.ravel()
-    base, pbase = ys * w + xs, ys * (w + 1) + xs
-    out = np.empty((radii.size, ys.size), dtype=np.float32)
-    chunk = max(1, 2**22 // max(1, int(np.ceil(radii.max() + 0.5)) * 8))
-    for u, r in enumerate(radii):
-        fixed = _fixed_weights(float(r))
-        n = fixed.shape[0] // 2
-        raw = np.clip(np.float32(r + 0.5) - _radius_grid(n), 0.0, 1.0)
-        inner = raw == 1.0  # a run per row: ρ grows with |dx|
-        rows = np.flatnonzero(inner.any(axis=1))
-        lo = np.argmax(inner[rows], axis=1)
-        hi = lo + inner[rows].sum(axis=1) - 1
-        w_inner = fixed[inner][0] if rows.size else 0
-        run_a = (rows - n) * (w + 1) + lo - n
-        run_b = (rows - n) * (w + 1) + hi - n + 1
-        rim_dy, rim_dx = np.nonzero((raw > 0) & ~inner)
-        rim_o = (rim_dy - n) * w + rim_dx - n
-        rim_w = fixed[rim_dy, rim_dx]
-        for j0 in range(0, ys.size, chunk):
-            pb, b = pbase[j0 : j0 + chunk, None], base[j0 : j0 + chunk, None]
-            count = (pflat[pb + run_b] - pflat[pb + run_a]).sum(axis=1)
-            total = count * w_inner + (flat[b + rim_o] * rim_w).sum(axis=1)
-            out[u, j0 : j0 + chunk] = total.astype(np.float32)
-    out *= np.float32(2.0**-FIXED_BITS)
-    return out
-
-
-@functools.lru_cache(maxsize=1)
-def _compiled_tables() -> SimpleNamespace | None:
-    """The compiled disc sums, or None without numba or where their disc kernels differ from numpy's."""
-    from him.depth import _contour_kernels as ck
-    from him.depth import _disc_kernels as dk
-    from him.depth import _histogram_kernels as hk
-
-    k = compile_kernels(
-        (
-            dk.pairwise_sum32,
-            dk.disc_tables,
-            dk.row_transitions,
-            dk.edge_counts,
-            dk.disc_sums_table,
-            dk.disc_fractions,
-            ck.contour_samples,
-            ck.window_fractions,
-            hk.fraction_histogram,
-            hk.sector_maxima,
-            hk.polar,
-            hk.distance_vector,
-            ck.contour_window,
-            ck.gradient_at,
-            ck.contour_curvature,
-        )
-    )
-    if k is None:
-        return None
-    probe = np.array([0.3, 0.7, 3.3, 7.9, 12.9, 25.2, 47.6, 63.4])
-    m = int(np.ceil(probe.max() + 0.5))
-    table = np.empty((m + 1, 2 * m + 2, LANES), np.int64)
-    k.disc_tables(probe, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
-    for u, r in enumerate(probe):
-        f = _fixed_weights(float(r))
-        n = f.shape[0] // 2
-        expect = np.zeros((2 * m + 1, 2 * m + 2), np.int64)
-        np.cumsum(f, axis=1, out=expect[m - n : m + n + 1, m - n + 1 : m + n + 2])
-        expect[m - n : m + n + 1, m + n + 2 :] = expect[m - n : m + n + 1, m + n + 1 : m + n + 2]
-        if not np.array_equal(table[:, :, u], expect[m:]) or not np.array_equal(expect[m:], expect[m::-1]):
-            log.debug("compiled disc kernels differ from numpy's at radius %g; using numpy", r)
-            return None
-    return k
-
-
-def feature_kernels() -> SimpleNamespace | None:
-    """The compiled disc sums and histograms of the features (:mod:`him.depth._disc_kernels`,
-    :mod:`him.depth._histogram_kernels`), or None without numba, where their disc kernels differ from
-    numpy's, or with ``HIM_DEPTH_BACKEND=numpy``."""
-    return None if resolve_backend(None) == "numpy" else _compiled_tables()
-
-
-_table_cache: OrderedDict[tuple[bytes, int], tuple[np.ndarray, np.ndarray]] = OrderedDict()
-_table_lock = threading.Lock()
-
-
-def _tables(k: SimpleNamespace, radii: np.ndarray, m: int) -> tuple[np.ndarray, np.ndarray]:
-    """The row tables of :func:`him.depth._disc_kernels.disc_tables` for discs up to ``m`` px and the
-    running sums of their row totals (read-only, shared by the frames at the same hand depth; the latest
-    are kept within :data:`_TABLE_CACHE_BYTES`)."""
-    key = (np.ascontiguousarray(radii, np.float64).tobytes(), m)
-    with _table_lock:
-        hit = _table_cache.get(key)
-        if hit is not None:
-            _table_cache.move_to_end(key)
-            return hit
-    r = np.frombuffer(key[0], np.float64)
-    table = np.empty((m + 1, 2 * m + 2, -(-r.size // LANES) * LANES), np.int64)
-    k.disc_tables(r, _radius_grid(m), table, np.empty((2 * m + 1) ** 2, np.float32))
-    totals = np.zeros((2 * m + 2, table.shape[2]), np.int64)
-    np.cumsum(table[np.abs(np.arange(-m, m + 1)), -1], axis=0, out=totals[1:])
-    table.flags.writeable = False
-    totals.flags.writeable = False
-    with _table_lock:
-        _table_cache[key] = (table, totals)
-        size = sum(t.nbytes + s.nbytes for t, s in _table_cache.values())
-        while size > _TABLE_CACHE_BYTES and len(_table_cache) > 1:
-            t, s = _table_cache.popitem(last=False)[1]
-            size -= t.nbytes + s.nbytes
-    return table, totals
-
-
-def _disc_sums(mask_u8: np.ndarray, ys: np.ndarray, xs: np.ndarray, radii: np.ndarray) -> np.ndarray:
-    """(U, n) float32 sums of the normalised disc kernels over ``mask_u8`` at pixels ``(ys, xs)``.
-
-    The discs must lie inside ``mask_u8`` (the caller pads it). Exact sums rounded once to float32
-    (:mod:`him.depth._disc_kernels`); compiled up to discs of :data:`_TABLE_MAX_PX` px.
-    """
-    m = int(np.ceil(radii.max() + 0.5))
-    k = feature_kernels() if m <= _TABLE_MAX_PX else None
-    if k is None:
-        return _disc_sums_numpy(mask_u8, ys, xs, radii)
-    table, totals = _tables(k, radii, m)
-    h, w = mask_u8.shape
-    nxt = np.empty((h, w + 1), np.int32)
-    k.row_transitions(mask_u8, nxt)
-    out = np.empty((radii.size, ys.size), np.float32)
-    below = np.full(ys.size, -1, np.int64)
-    k.disc_sums_table(mask_u8, nxt, ys, xs, below, table, totals, np.empty((2, LANES), np.int64), out)
-    return out
 
 
 def _bilinear_weights(u: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -326,7 +150,7 @@ def disc_fractions_at(
         mask: (H, W) bool or 0/1 uint8 hand mask.
         pts: (n, 2) int64 contour points (u, v) inside the mask, n >= 1.
         radii: (U,) float64 radii in (0, :data:`MAX_DISC_RADIUS_PX`], at most 256.
-        kernels: :func:`feature_kernels` when the caller has them (looked up otherwise).
+        kernels: :func:`~him.depth.disc_sums.feature_kernels` when the caller has them (looked up otherwise).
     """
     m = mask
     # The window around the contour with the largest disc as margin, clipped to the frame, padded with
@@ -351,12 +175,12 @@ def disc_fractions_at(
     gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)[v, u]
     norm = np.hypot(gu, gv)
     k = None
-    if m_px <= _TABLE_MAX_PX:
+    if m_px <= TABLE_MAX_PX:
         k = kernels if kernels is not None else feature_kernels()
     if k is not None:
         # The samples, then the disc sums along the rows or the columns (one compiled call).
         out = np.empty((radii.size, pts.shape[0]))
-        k.window_fractions(big, u, v, gu, gv, norm, pad, *_tables(k, radii, m_px), out)
+        k.window_fractions(big, u, v, gu, gv, norm, pad, *row_tables(k, radii, m_px), out)
         return out
     scale = np.divide(0.5, norm, out=np.zeros_like(norm), where=norm > 1e-6)
     # The mask gradient points into the hand, so the outward half-pixel step is against it.
@@ -368,7 +192,7 @@ def disc_fractions_at(
     used = np.stack([w00, w10, w01, w11]) != 0
     uniq, inverse = np.unique(corners[used], return_inverse=True)
     f = np.zeros((radii.size, *corners.shape), dtype=np.float32)
-    f[:, used] = _disc_sums(big, uniq // ww, uniq % ww, radii)[:, inverse]
+    f[:, used] = disc_sums(big, uniq // ww, uniq % ww, radii)[:, inverse]
     out = f[:, 0] * w00 + f[:, 1] * w10 + f[:, 2] * w01 + f[:, 3] * w11
     return np.clip(out, 0.0, 1.0)
 
@@ -394,7 +218,7 @@ def curvature_features(fractions: npt.ArrayLike, n_bins: int = 11) -> np.ndarray
 def curvature_histogram(f: np.ndarray, n_bins: int, kernels: SimpleNamespace | None = None) -> np.ndarray:
     """:func:`curvature_features` of arguments already checked: (U, n) finite float64 → (U, n_bins).
 
-    ``kernels``: :func:`feature_kernels` when the caller has them (looked up otherwise).
+    ``kernels``: :func:`~him.depth.disc_sums.feature_kernels` when the caller has them (looked up otherwise).
     """
     out = np.zeros((f.shape[0], n_bins))
     if f.shape[1] == 0:
@@ -413,7 +237,7 @@ def curvature_histogram(f: np.ndarray, n_bins: int, kernels: SimpleNamespace | N
 def _norms_match() -> bool:
     """Whether the compiled float32 ``hypot`` of the gradients gives numpy's bits (on the gradients of
     smoothed random masks and on random values)."""
-    k = _compiled_tables()
+    k = compiled_kernels()
     rng = np.random.default_rng(22)
     m = (rng.random((40, 60)) < 0.5).astype(np.float32)
     smooth = cv2.GaussianBlur(m, (0, 0), 1.0, borderType=cv2.BORDER_CONSTANT)
@@ -445,12 +269,12 @@ def contour_curvature_histogram(
         pts: (n, 2) int64 contour points (u, v) inside the mask, n >= 1.
         radii: (U,) float64 radii in (0, :data:`MAX_DISC_RADIUS_PX`], at most 256.
         n_bins: N, in [2, :data:`MAX_N_BINS`].
-        kernels: :func:`feature_kernels` when the caller has them (looked up otherwise).
+        kernels: :func:`~him.depth.disc_sums.feature_kernels` when the caller has them (looked up otherwise).
     """
     k = kernels if kernels is not None else feature_kernels()
     r_max = float(radii.max())
     m_px = int(np.ceil(r_max + 0.5))
-    if k is None or m_px > _TABLE_MAX_PX or not _norms_match():
+    if k is None or m_px > TABLE_MAX_PX or not _norms_match():
         return curvature_histogram(disc_fractions_at(mask, pts, radii, k), n_bins, k)
     pad = m_px + 1
     big, window, u, v = k.contour_window(mask, pts, int(np.ceil(r_max)) + 2, pad)
@@ -458,5 +282,5 @@ def contour_curvature_histogram(
     gu = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3, borderType=cv2.BORDER_CONSTANT)
     gv = cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3, borderType=cv2.BORDER_CONSTANT)
     out = np.empty((radii.size, n_bins))
-    k.contour_curvature(big, u, v, gu, gv, pad, *_tables(k, radii, m_px), n_bins, out)
+    k.contour_curvature(big, u, v, gu, gv, pad, *row_tables(k, radii, m_px), n_bins, out)
     return out

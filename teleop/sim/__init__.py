@@ -3,7 +3,9 @@
 from teleop.sim.command import MAX_VELOCITY, ActuatorGuard, ctrl_from_qpos
 from teleop.sim.hand import HAND_LENGTH_RANGE, REFERENCE_HAND_LENGTH, HandModel
 from teleop.sim.ik import FingertipIK, IKResult
-from teleop.sim.kinect import FOVY_TOLERANCE_DEG, KinectCamera, KinectCrop, KinectFrame
+from teleop.sim.kinect import KinectCamera
+from teleop.sim.kinect_frames import KinectCrop, KinectFrame
+from teleop.sim.mjcf_camera import FOVY_TOLERANCE_DEG
 from teleop.sim.physics import LIMIT_TOLERANCE, TIMESTEP_RANGE, limited_joints, step_checked
 from teleop.sim.scene import OBJECT_NAMES, object_names, park_objects, place_object
 

@@ -40,7 +40,9 @@ import numpy as np
 
 from him.depth.camera import CameraIntrinsics, crop_around
 from him.errors import InvalidInputError
-from teleop.sim.kinect import KinectCamera, KinectCrop, mirror_image, mirror_uv
+from teleop.sim.kinect import KinectCamera
+from teleop.sim.kinect_frames import KinectCrop
+from teleop.sim.mirror import mirror_image, mirror_uv
 from teleop.sim.scene import OBJECT_NAMES
 from teleop.sim.validation import as_mj_data, as_mj_model
 

@@ -23,6 +23,9 @@ or free joint keeps mink (logged at INFO; :attr:`FingertipIK.backend` says which
 :meth:`FingertipIK.step` is one control tick (solve + integrate over ``dt``: the 100 Hz real-time use);
 :meth:`FingertipIK.solve` iterates ticks to convergence. Neither returns NaN: a failed QP or a
 non-finite velocity keeps the previous ``q`` and is reported as not converged, with a logged warning.
+
+The checks of the tip sites, palm body, configurations and targets, and the default rest posture, are in
+:mod:`teleop.sim.ik_inputs`.
 """
 
 from __future__ import annotations
@@ -41,13 +44,20 @@ from him._validation import check_positive, format_choices
 from him.errors import InvalidInputError
 from him.joints import TIP_SITES
 from teleop.sim import _ik_fast
+from teleop.sim.ik_inputs import (
+    LIMITED_TYPES,
+    check_q,
+    check_root,
+    check_targets,
+    check_tip_sites,
+    default_rest,
+)
 from teleop.sim.validation import as_float_array, as_mj_model, check_count
 
 __all__ = ["FingertipIK", "IKResult", "load_compiled_ik"]
 
 logger = logging.getLogger(__name__)
 
-_LIMITED_TYPES = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 _BACKENDS = ("fast", "mink")
 _DAMPING = 1e-12
 """Global damping of the QP's diagonal: ``mink.solve_ik``'s default, given to both backends."""
@@ -82,10 +92,6 @@ class IKResult(NamedTuple):
     def max_error(self) -> float:
         """Largest fingertip error in metres."""
         return float(self.error.max(initial=0.0))
-
-
-def _names(model: mujoco.MjModel, obj: mujoco.mjtObj, count: int) -> list[str]:
-    return [mujoco.mj_id2name(model, obj, i) or f"#{i}" for i in range(count)]
 
 
 def load_compiled_ik() -> bool:
@@ -151,27 +157,8 @@ class FingertipIK:
         backend: str = "fast",
     ) -> None:
         self.model = model = as_mj_model(model)
-        if isinstance(tip_sites, str):
-            raise InvalidInputError(
-                f"tip_sites must be a sequence of site names, got the string {tip_sites!r}; "
-                f"write ({tip_sites!r},) for one site"
-            )
-        self.tip_sites = tuple(tip_sites)
-        if not self.tip_sites:
-            raise InvalidInputError("tip_sites is empty; give at least one fingertip site name")
-        sites = _names(model, mujoco.mjtObj.mjOBJ_SITE, model.nsite)
-        unknown = [s for s in self.tip_sites if s not in sites]
-        if unknown:
-            raise InvalidInputError(
-                f"unknown tip site(s) {format_choices(unknown)}; the model has sites: {format_choices(sites)}"
-            )
-        if len(set(self.tip_sites)) != len(self.tip_sites):
-            raise InvalidInputError(f"tip_sites has duplicates: {format_choices(self.tip_sites)}")
-        bodies = _names(model, mujoco.mjtObj.mjOBJ_BODY, model.nbody)
-        if root not in bodies:
-            raise InvalidInputError(
-                f"unknown root body {root!r}; the model has bodies: {format_choices(bodies)}"
-            )
+        self.tip_sites = check_tip_sites(model, tip_sites)
+        check_root(model, root)
         if solver not in qpsolvers.available_solvers:
             raise InvalidInputError(
                 f"unknown QP solver {solver!r}; available: {format_choices(qpsolvers.available_solvers)}"
@@ -197,7 +184,7 @@ class FingertipIK:
 
         self._site_ids = np.array([model.site(s).id for s in self.tip_sites])
         self._root_id = model.body(root).id
-        self.rest_q = self._default_rest() if rest_q is None else self._check_q(rest_q, "rest_q")
+        self.rest_q = default_rest(model) if rest_q is None else check_q(rest_q, model.nq, "rest_q")
         self.configuration = mink.Configuration(model, self.rest_q)
         # A palm fixed in the world (no joint or mocap above it) lets each target be set in the world
         # frame once, which saves the palm's Jacobian in every task; a moving palm needs relative tasks.
@@ -223,7 +210,7 @@ class FingertipIK:
         self.limits: list[mink.Limit] = [mink.ConfigurationLimit(model)]
         if self.velocity_limit is not None:
             joints = [
-                model.joint(j).name for j in range(model.njnt) if int(model.jnt_type[j]) in _LIMITED_TYPES
+                model.joint(j).name for j in range(model.njnt) if int(model.jnt_type[j]) in LIMITED_TYPES
             ]
             self.limits.append(mink.VelocityLimit(model, dict.fromkeys(joints, self.velocity_limit)))
         self._fast: _ik_fast.FastFingertipQP | None = None
@@ -246,67 +233,6 @@ class FingertipIK:
         self.backend = "mink" if self._fast is None else "fast"
         self._all_tips = np.ones(len(self.tip_sites), dtype=bool)
 
-    # -- set-up helpers ----------------------------------------------------------------------------
-    def _default_rest(self) -> np.ndarray:
-        key = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_KEY, "rest")
-        if key >= 0:
-            return self.model.key_qpos[key].copy()
-        q = self.model.qpos0.copy()
-        for j in range(self.model.njnt):
-            if self.model.jnt_limited[j] and int(self.model.jnt_type[j]) in _LIMITED_TYPES:
-                a = self.model.jnt_qposadr[j]
-                q[a] = np.clip(q[a], *self.model.jnt_range[j])
-        return q
-
-    def _check_q(self, q: npt.ArrayLike, what: str) -> np.ndarray:
-        a = as_float_array(q, what)
-        if a.shape != (self.model.nq,):
-            raise InvalidInputError(f"{what} must have shape ({self.model.nq},) (model.nq), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            i = int(np.flatnonzero(~np.isfinite(a))[0])
-            raise InvalidInputError(f"{what} has {a[i]} at qpos index {i}; values must be finite")
-        return a.copy()
-
-    def _check_targets(
-        self, targets: npt.ArrayLike | Mapping[str, npt.ArrayLike]
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Targets → ((n_tips, 3) C-ordered palm-frame metres, (n_tips,) bool mask of targeted tips)."""
-        n = len(self.tip_sites)
-        if isinstance(targets, Mapping):
-            unknown = [k for k in targets if k not in self.tip_sites]
-            if unknown:
-                raise InvalidInputError(
-                    f"unknown tip(s) {format_choices(unknown)} in targets; expected some of: "
-                    f"{format_choices(self.tip_sites)}"
-                )
-            if not targets:
-                raise InvalidInputError(f"targets is empty; give some of: {format_choices(self.tip_sites)}")
-            out = np.zeros((n, 3))
-            active = np.zeros(n, dtype=bool)
-            for name, p in targets.items():
-                i = self.tip_sites.index(name)
-                v = as_float_array(p, f"target of {name!r}")
-                if v.shape != (3,):
-                    raise InvalidInputError(f"target of {name!r} must have shape (3,), got {v.shape}")
-                out[i], active[i] = v, True
-        else:
-            out = as_float_array(targets, "targets")
-            if out.shape != (n, 3):
-                raise InvalidInputError(
-                    f"targets must have shape ({n}, 3) (one palm-frame point per tip of "
-                    f"{format_choices(self.tip_sites)}) or be a dict tip → (3,), got shape {out.shape}"
-                )
-            active = np.ones(n, dtype=bool)
-        if np.isfinite(out).all():
-            return np.ascontiguousarray(out), active
-        bad = ~np.all(np.isfinite(out), axis=1) & active
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise InvalidInputError(
-                f"target of {self.tip_sites[i]!r} is {out[i].tolist()}; targets must be finite"
-            )
-        return np.ascontiguousarray(out), active
-
     # -- state -------------------------------------------------------------------------------------
     @property
     def q(self) -> np.ndarray:
@@ -315,11 +241,11 @@ class FingertipIK:
 
     def reset(self, q: npt.ArrayLike | None = None) -> None:
         """Set the configuration to ``q`` ((nq,), default the rest posture)."""
-        self.configuration.update(self.rest_q if q is None else self._check_q(q, "q"))
+        self.configuration.update(self.rest_q if q is None else check_q(q, self.model.nq, "q"))
 
     def set_rest(self, q: npt.ArrayLike) -> None:
         """Change the posture the posture task pulls towards, (nq,) radians."""
-        self.rest_q = self._check_q(q, "rest_q")
+        self.rest_q = check_q(q, self.model.nq, "rest_q")
         self.posture_task.set_target(self.rest_q)
 
     def tip_positions(self) -> np.ndarray:
@@ -391,7 +317,7 @@ class FingertipIK:
         Raises:
             InvalidInputError: wrong shape, unknown tip name, or a non-finite target (named).
         """
-        tgt, active = self._check_targets(targets)
+        tgt, active = check_targets(targets, self.tip_sites)
         ok = self._tick(tgt, active)
         err = self._errors(tgt, active)
         return IKResult(self.q, err, int(ok), ok and bool(err.max() <= self.tol))
@@ -433,7 +359,7 @@ class FingertipIK:
         Raises:
             InvalidInputError: as in :meth:`step`, or a bad ``q0``, ``max_iters`` or ``tol``.
         """
-        tgt, active = self._check_targets(targets)
+        tgt, active = check_targets(targets, self.tip_sites)
         n_max = self.max_iters if max_iters is None else check_count(max_iters, "max_iters")
         tol_ = self.tol if tol is None else check_positive(tol, "tol")
         if q0 is not None:

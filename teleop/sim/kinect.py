@@ -22,37 +22,36 @@ depth and colour alike, after the sensor model (whose projector shadow is comput
 unmirrored geometry, so it falls on the right of objects in the delivered frames). The pixel
 coordinates of the mirrored image are ``(u, v) → (W − 1 − u, v)`` for an image of width ``W``.
 :meth:`~KinectCamera.project` and :meth:`~KinectCamera.render_segmentation` stay in the camera's
-unmirrored image; :func:`mirror_image` and :func:`mirror_uv` bring label images and pixel coordinates
-into the delivered frames (apply them when ``camera.mirror`` is True).
+unmirrored image; :func:`teleop.sim.mirror.mirror_image` and :func:`teleop.sim.mirror.mirror_uv` bring
+label images and pixel coordinates into the delivered frames (apply them when ``camera.mirror`` is True).
+
+The camera is looked up and its projection checked against the intrinsics by :mod:`teleop.sim.mjcf_camera`;
+the frames it delivers are the values of :mod:`teleop.sim.kinect_frames`.
 """
 
 from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from typing import NamedTuple
 
-import cv2
 import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from him._validation import format_choices
 from him.depth.camera import KINECT_V1, CameraIntrinsics, crop_around
 from him.depth.noise import KINECT_V1_PARAMS, KinectDepthSimulator, KinectV1Params
 from him.errors import HimError, InvalidInputError
+from teleop.sim.kinect_frames import KinectCrop, KinectFrame
+from teleop.sim.mirror import mirror_image, mirror_uv
+from teleop.sim.mjcf_camera import FOVY_TOLERANCE_DEG, camera_id, check_intrinsics
 from teleop.sim.validation import as_float_array, as_mj_data, as_mj_model, check_count
 
 __all__ = ["FOVY_TOLERANCE_DEG", "KinectCamera", "KinectCrop", "KinectFrame", "mirror_image", "mirror_uv"]
 
-FOVY_TOLERANCE_DEG = 0.01
-"""Largest difference between the MJCF camera's fovy and the intrinsics' (0.01° ≈ 0.1 px at 640 px)."""
 _NO_HIT_FRACTION = 1e-3
 """Depth within this fraction of the far clip plane is taken for the cleared buffer (no surface)."""
 _CROP_CACHE = 16
 """Sensor models of this many recent crop positions are kept (each holds its buffers)."""
-_CV_FLIP_TYPES = frozenset("BHhifd")
-"""Image types (``dtype.char``) that OpenCV flips (others, e.g. bool, are flipped by numpy)."""
 _SCENE_FLAGS_OFF = (
     mujoco.mjtRndFlag.mjRND_SHADOW,
     mujoco.mjtRndFlag.mjRND_REFLECTION,
@@ -63,119 +62,6 @@ _SCENE_FLAGS_OFF = (
 )
 
 
-def mirror_image(img: np.ndarray) -> np.ndarray:
-    """The image mirrored left-right (column ``u`` → ``W − 1 − u``), as a Kinect frame is delivered.
-
-    Args:
-        img: (H, W) or (H, W, C) array (depth, labels, colour).
-
-    Returns:
-        A C-contiguous copy of the same shape and dtype.
-    """
-    a = np.asarray(img)
-    if a.ndim not in (2, 3):
-        raise InvalidInputError(f"img must be an (H, W) or (H, W, C) image, got shape {a.shape}")
-    if a.dtype.char in _CV_FLIP_TYPES and a.size and (a.ndim == 2 or a.shape[2] <= 4):
-        out = cv2.flip(a, 1)  # the same copy, about ten times faster than numpy's for colour
-        return out if out.ndim == a.ndim else out[..., None]
-    return np.ascontiguousarray(a[:, ::-1])
-
-
-def mirror_uv(uv: npt.ArrayLike, width: int) -> np.ndarray:
-    """Pixel coordinates ``(..., 2)`` as (u = column, v = row) mirrored like :func:`mirror_image`.
-
-    ``u → width − 1 − u`` (NaN stays NaN); ``width``: of the image the coordinates refer to, pixels.
-    """
-    p = as_float_array(uv, "uv").copy()
-    if p.shape[-1:] != (2,):
-        raise InvalidInputError(f"uv must have shape (..., 2) as (u, v) pixels, got {p.shape}")
-    width = check_count(width, "width")
-    p[..., 0] = width - 1 - p[..., 0]
-    return p
-
-
-class KinectFrame(NamedTuple):
-    """One full frame of the synthetic Kinect.
-
-    Attributes:
-        rgb: (H, W, 3) uint8 registered colour, or ``None`` when not requested.
-        depth_ideal: (H, W) float32 metres along the optical axis, NaN where no surface is hit.
-        depth_mm: (H, W) uint16 millimetres after the sensor model, 0 = no reading.
-    """
-
-    rgb: np.ndarray | None
-    depth_ideal: np.ndarray
-    depth_mm: np.ndarray
-
-
-class KinectCrop(NamedTuple):
-    """The paper's square sample around the hand centre ("red centre point").
-
-    Attributes:
-        rgb: (size, size, 3) uint8 or ``None``; parts outside the image are 0.
-        depth_ideal: (size, size) float32 metres, NaN where no surface or outside the image.
-        depth_mm: (size, size) uint16 millimetres after the sensor model, 0 = no reading.
-        origin: ``(row0, col0)`` of the crop's top-left pixel in the full (delivered, so mirrored when
-            the camera mirrors) image; may be negative.
-        center_uv: ``(u, v)`` pixel coordinates of the projected centre in that image.
-        intrinsics: the crop's own intrinsics (:meth:`CameraIntrinsics.cropped`).
-    """
-
-    rgb: np.ndarray | None
-    depth_ideal: np.ndarray
-    depth_mm: np.ndarray
-    origin: tuple[int, int]
-    center_uv: tuple[float, float]
-    intrinsics: CameraIntrinsics
-
-
-def _camera_id(model: mujoco.MjModel, camera: str | int) -> int:
-    names = [model.camera(i).name for i in range(model.ncam)]
-    if isinstance(camera, str):
-        cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
-    elif isinstance(camera, (int, np.integer)) and 0 <= int(camera) < model.ncam:
-        cam = int(camera)
-    else:
-        cam = -1
-    if cam < 0:
-        raise InvalidInputError(
-            f"unknown camera {camera!r}; the model's cameras are: "
-            f"{format_choices(names) or '(none: load a scene with a camera, e.g. HandModel(scene=True))'}"
-        )
-    return cam
-
-
-def _check_intrinsics(model: mujoco.MjModel, cam: int, k: CameraIntrinsics) -> None:
-    """Raise unless MuJoCo's rendering of camera ``cam`` has the pinhole intrinsics ``k``."""
-    name = model.camera(cam).name or f"#{cam}"
-    if model.cam_projection[cam] != mujoco.mjtProjection.mjPROJ_PERSPECTIVE:
-        raise InvalidInputError(f"camera {name!r} is orthographic; a Kinect needs a perspective camera")
-    if np.any(model.cam_sensorsize[cam] > 0):
-        raise InvalidInputError(
-            f"camera {name!r} is defined by sensorsize/focal; define it by fovy (square pixels, centred "
-            "principal point) so that its intrinsics can be checked"
-        )
-    if not math.isclose(k.fx, k.fy, rel_tol=1e-6):
-        raise InvalidInputError(f"MuJoCo renders square pixels; got fx = {k.fx} and fy = {k.fy}")
-    centre = ((k.width - 1) / 2, (k.height - 1) / 2)
-    if abs(k.cx - centre[0]) > 1e-6 or abs(k.cy - centre[1]) > 1e-6:
-        raise InvalidInputError(
-            f"MuJoCo renders a centred principal point {centre}; the intrinsics have ({k.cx}, {k.cy})"
-        )
-    fovy = float(model.cam_fovy[cam])
-    if abs(fovy - k.fovy_deg) > FOVY_TOLERANCE_DEG:
-        raise InvalidInputError(
-            f"camera {name!r} has fovy = {fovy:.4f}°, the intrinsics need {k.fovy_deg:.4f}° "
-            f"(f = {k.fy} px at {k.height} px); allowed difference {FOVY_TOLERANCE_DEG}°"
-        )
-    offw, offh = model.vis.global_.offwidth, model.vis.global_.offheight
-    if k.width > offw or k.height > offh:
-        raise InvalidInputError(
-            f"images of {k.width}×{k.height} px do not fit the model's offscreen buffer {offw}×{offh}; "
-            f'set <visual><global offwidth="{k.width}" offheight="{k.height}"/></visual>'
-        )
-
-
 class KinectCamera:
     """A Kinect v1 on a MuJoCo camera: registered RGB, ideal depth and sensor depth.
 
@@ -184,7 +70,8 @@ class KinectCamera:
             ``model`` is then used); it must outlive the camera.
         camera: name or id of the MJCF camera (``"kinect"`` in ``sim_assets/scene.xml``).
         intrinsics: the sensor's pinhole intrinsics; the camera's fovy must match them within
-            :data:`FOVY_TOLERANCE_DEG`, with square pixels and a centred principal point.
+            :data:`~teleop.sim.mjcf_camera.FOVY_TOLERANCE_DEG`, with square pixels and a centred
+            principal point.
         noise: parameters of the Kinect sensor model (:class:`him.depth.noise.KinectV1Params`), or
             ``None`` for an ideal sensor (depth rounded to millimetres, no hit → 0).
         rng: seed or ``numpy.random.Generator``; every random draw of the sensor model comes from it.
@@ -218,13 +105,13 @@ class KinectCamera:
         self.mirror = bool(mirror)
         """Frames are delivered mirrored left-right (u → W − 1 − u)."""
         self.model = model = as_mj_model(model)
-        self.camera_id = _camera_id(model, camera)
+        self.camera_id = camera_id(model, camera)
         if not isinstance(intrinsics, CameraIntrinsics):
             raise InvalidInputError(
                 f"intrinsics must be a him.depth.camera.CameraIntrinsics (e.g. KINECT_V1), "
                 f"got {type(intrinsics).__name__}"
             )
-        _check_intrinsics(model, self.camera_id, intrinsics)
+        check_intrinsics(model, self.camera_id, intrinsics)
         self.intrinsics = intrinsics
         if noise is not None and not isinstance(noise, KinectV1Params):
             raise InvalidInputError(f"noise must be a KinectV1Params or None, got {type(noise).__name__}")

@@ -3,46 +3,15 @@ configuration, the console states it, and bad values are refused (exit code 2, o
 
 from __future__ import annotations
 
-import dataclasses
 import re
-from pathlib import Path
 
 import pytest
-from recognition_fixtures import make_recording
-
-from him.cli.app import main
-from him.data import manifest_entry, write_manifest, write_recording
 
 FAST = ["--modalities", "semg", "--classifiers", "adag,lda", "--n-orders", "0"]
 
 
-@pytest.fixture(scope="module")
-def two_sessions(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    directory = tmp_path_factory.mktemp("data") / "two_sessions"
-    directory.mkdir()
-    entries = []
-    for subject in (0, 1):
-        for k in (1, 2):
-            rec = make_recording(subject + 10 * k, motions=3, reps=3, frames=False, trial_s=0.3, rest_s=0.1)
-            rec = dataclasses.replace(rec, subject_id=subject, attrs={**rec.attrs, "session": k})
-            path = write_recording(directory / f"subject_{subject:02d}_s{k}.h5", rec, compression=None)
-            entries.append(manifest_entry(path, rec))
-    write_manifest(directory, entries, preset="tiny", seed=0, generator_version="test")
-    return directory
-
-
-def _run(argv: list[str], capsys) -> tuple[int, str, str]:
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's own refusals
-        code = exc.code
-    captured = capsys.readouterr()
-    assert "Traceback" not in captured.err
-    return code, captured.out, captured.err
-
-
 def test_adapt_and_calibration_reps_reach_the_configuration(
-    two_sessions, tmp_path, capsys, monkeypatch
+    short_sessions, tmp_path, run_cli, monkeypatch
 ) -> None:
     seen = []
 
@@ -51,15 +20,15 @@ def test_adapt_and_calibration_reps_reach_the_configuration(
         raise KeyboardInterrupt  # stop before any work: the configuration is all this test needs
 
     monkeypatch.setattr("him.cli.experiment.run_experiment", record)
-    base = ["experiment", str(two_sessions), "--out", str(tmp_path / "r"), "--protocol", "cross-session"]
+    base = ["experiment", str(short_sessions), "--out", str(tmp_path / "r"), "--protocol", "cross-session"]
     for extra in ([], ["--adapt", "rescale"], ["--adapt", "rescale+recalibrate", "--calibration-reps", "2"]):
-        assert _run([*base, *extra], capsys)[0] == 130
+        assert run_cli([*base, *extra])[0] == 130
     assert seen == [("none", None), ("rescale", None), ("rescale+recalibrate", 2)]
 
 
-def test_a_recalibrated_run_says_what_it_tested(two_sessions, tmp_path, capsys) -> None:
-    argv = ["experiment", str(two_sessions), "--out", str(tmp_path / "r"), *FAST]
-    code, out, err = _run([*argv, "--protocol", "cross-session", "--adapt", "recalibrate"], capsys)
+def test_a_recalibrated_run_says_what_it_tested(short_sessions, tmp_path, run_cli) -> None:
+    argv = ["experiment", str(short_sessions), "--out", str(tmp_path / "r"), *FAST]
+    code, out, err = run_cli([*argv, "--protocol", "cross-session", "--adapt", "recalibrate"])
     assert code == 0, err
     assert (
         "cross-session pairs: first, adaptation: recalibrate (1 calibration repetition(s) per motion, "
@@ -78,10 +47,10 @@ def test_a_recalibrated_run_says_what_it_tested(two_sessions, tmp_path, capsys) 
         (["--adapt", "recalibrate", "--calibration-reps", "3"], r"leaving none to test"),
     ],
 )
-def test_bad_adaptation_options_are_refused(two_sessions, tmp_path, capsys, extra, message) -> None:
+def test_bad_adaptation_options_are_refused(short_sessions, tmp_path, run_cli, extra, message) -> None:
     protocol = [] if "--protocol" in extra else ["--protocol", "cross-session"]
-    argv = ["experiment", str(two_sessions), "--out", str(tmp_path / "r"), *FAST, *protocol, *extra]
-    code, _, err = _run(argv, capsys)
+    argv = ["experiment", str(short_sessions), "--out", str(tmp_path / "r"), *FAST, *protocol, *extra]
+    code, _, err = run_cli(argv)
     assert code == 2 and err.count("him experiment: error:") == 1, err
     assert re.search(message, err), err
     assert not (tmp_path / "r").exists()

@@ -8,47 +8,15 @@ import os
 import signal
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
-from recognition_fixtures import make_recording
-
-from him.cli.app import main
-from him.data import manifest_entry, recording_filename, write_manifest, write_recording
 
 FAST = ["--modalities", "semg", "--classifiers", "adag", "--n-orders", "0"]
 
 
-def _write(directory: Path, reps: int) -> Path:
-    directory.mkdir(parents=True)
-    entries = []
-    for s in range(2):
-        rec = make_recording(s, motions=3, reps=reps, frames=False)
-        path = write_recording(directory / recording_filename(s), rec, compression=None)
-        entries.append(manifest_entry(path, rec))
-    write_manifest(directory, entries, preset="tiny", seed=0, generator_version="test")
-    return directory
-
-
-@pytest.fixture(scope="module")
-def two_reps(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """2 subjects × 3 motions × 2 repetitions, like the mini preset's 2 × 10 × 2."""
-    return _write(tmp_path_factory.mktemp("data") / "two_reps", reps=2)
-
-
-def _run(argv: list[str], capsys) -> tuple[int, str, str]:
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's own refusals
-        code = exc.code
-    captured = capsys.readouterr()
-    assert "Traceback" not in captured.err
-    return code, captured.out, captured.err
-
-
-def test_default_folds_fit_a_data_set_with_two_repetitions(two_reps, tmp_path, capsys) -> None:
+def test_default_folds_fit_a_data_set_with_two_repetitions(two_reps, tmp_path, run_cli) -> None:
     out_dir = tmp_path / "report"
-    code, out, err = _run(["experiment", str(two_reps), "--out", str(out_dir), *FAST], capsys)
+    code, out, err = run_cli(["experiment", str(two_reps), "--out", str(out_dir), *FAST])
     assert code == 0, err
     assert "note: within-subject cross-validation used 2 folds, not the paper's 5" in out
     assert "--folds K sets the count" in out
@@ -61,10 +29,10 @@ def test_default_folds_fit_a_data_set_with_two_repetitions(two_reps, tmp_path, c
     )
 
 
-def test_explicit_folds_too_many_for_the_data_set_are_refused(two_reps, tmp_path, capsys) -> None:
+def test_explicit_folds_too_many_for_the_data_set_are_refused(two_reps, tmp_path, run_cli) -> None:
     out_dir = tmp_path / "report"
     argv = ["experiment", str(two_reps), "--out", str(out_dir), "--folds", "5", *FAST]
-    code, _, err = _run(argv, capsys)
+    code, _, err = run_cli(argv)
     assert code == 2
     assert err.count("him experiment: error:") == 1
     assert "within-subject 5-fold CV needs at least 5 trials of each motion per subject" in err
@@ -72,9 +40,9 @@ def test_explicit_folds_too_many_for_the_data_set_are_refused(two_reps, tmp_path
     assert not out_dir.exists()
 
 
-def test_explicit_folds_that_fit_are_used_without_a_note(two_reps, tmp_path, capsys) -> None:
+def test_explicit_folds_that_fit_are_used_without_a_note(two_reps, tmp_path, run_cli) -> None:
     out_dir = tmp_path / "report"
-    code, out, _ = _run(["experiment", str(two_reps), "--out", str(out_dir), "--folds", "2", *FAST], capsys)
+    code, out, _ = run_cli(["experiment", str(two_reps), "--out", str(out_dir), "--folds", "2", *FAST])
     assert code == 0 and "note:" not in out
     assert json.loads((out_dir / "results.json").read_text())["config"]["n_splits"] == 2
 
@@ -89,8 +57,8 @@ def test_explicit_folds_that_fit_are_used_without_a_note(two_reps, tmp_path, cap
         ("five", "argument --folds: expected an integer, got 'five'"),
     ],
 )
-def test_bad_folds_are_refused_while_parsing(two_reps, tmp_path, capsys, value, message) -> None:
-    code, _, err = _run(["experiment", str(two_reps), "--out", str(tmp_path / "r"), "--folds", value], capsys)
+def test_bad_folds_are_refused_while_parsing(two_reps, tmp_path, run_cli, value, message) -> None:
+    code, _, err = run_cli(["experiment", str(two_reps), "--out", str(tmp_path / "r"), "--folds", value])
     assert code == 2 and message in err, err
 
 
@@ -102,7 +70,7 @@ def test_bad_folds_are_refused_while_parsing(two_reps, tmp_path, capsys, value, 
         ("file", "'{path}' is a file, not a data set"),
     ],
 )
-def test_a_dataset_argument_that_is_no_directory_is_refused(tmp_path, capsys, verb, where, message) -> None:
+def test_a_dataset_argument_that_is_no_directory_is_refused(tmp_path, run_cli, verb, where, message) -> None:
     path = tmp_path / "missing_dataset"
     if where == "file":
         path.write_text("not a data set")
@@ -111,29 +79,31 @@ def test_a_dataset_argument_that_is_no_directory_is_refused(tmp_path, capsys, ve
         "evaluate": ["evaluate", str(tmp_path / "m.skops"), str(path)],
         "experiment": ["experiment", str(path), "--out", str(tmp_path / "r")],
     }[verb]
-    code, _, err = _run(argv, capsys)
+    code, _, err = run_cli(argv)
     assert code == 2 and f"him {verb}: error:" in err and message.format(path=path) in err, err
 
 
-def test_ctrl_c_during_the_experiment_exits_130_in_one_line(two_reps, tmp_path, monkeypatch, capsys) -> None:
+def test_ctrl_c_during_the_experiment_exits_130_in_one_line(two_reps, tmp_path, monkeypatch, run_cli) -> None:
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr("him.cli.experiment.run_experiment", interrupted)
     out_dir = tmp_path / "report"
-    code, _, err = _run(["experiment", str(two_reps), "--out", str(out_dir)], capsys)
+    code, _, err = run_cli(["experiment", str(two_reps), "--out", str(out_dir)])
     assert code == 130
     assert err.strip() == f"him experiment: interrupted; no report was written; {out_dir} left as it was"
     assert list(tmp_path.iterdir()) == []
 
 
-def test_ctrl_c_while_the_report_is_written_leaves_no_folder(two_reps, tmp_path, monkeypatch, capsys) -> None:
+def test_ctrl_c_while_the_report_is_written_leaves_no_folder(
+    two_reps, tmp_path, monkeypatch, run_cli
+) -> None:
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr("him.evaluation.report.render_markdown", interrupted)
     out_dir = tmp_path / "report"
-    code, _, err = _run(["experiment", str(two_reps), "--out", str(out_dir), *FAST], capsys)
+    code, _, err = run_cli(["experiment", str(two_reps), "--out", str(out_dir), *FAST])
     assert code == 130  # progress bars aside, one line:
     assert (
         err.splitlines()[-1]
@@ -142,12 +112,12 @@ def test_ctrl_c_while_the_report_is_written_leaves_no_folder(two_reps, tmp_path,
     assert list(tmp_path.iterdir()) == []  # neither the report nor its staging folder
 
 
-def test_ctrl_c_in_any_verb_is_one_line(monkeypatch, capsys) -> None:
+def test_ctrl_c_in_any_verb_is_one_line(monkeypatch, run_cli) -> None:
     def interrupted(args):
         raise KeyboardInterrupt
 
     monkeypatch.setattr("him.cli.app._cmd_motions", interrupted)
-    code, _, err = _run(["motions"], capsys)
+    code, _, err = run_cli(["motions"])
     assert code == 130 and err == "him motions: interrupted\n"
 
 

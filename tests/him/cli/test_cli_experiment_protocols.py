@@ -3,50 +3,15 @@ their refusals (exit code 2, one error line, no traceback)."""
 
 from __future__ import annotations
 
-import dataclasses
 import re
-from pathlib import Path
 
 import pytest
-from recognition_fixtures import make_recording
-
-from him.cli.app import main
-from him.data import manifest_entry, write_manifest, write_recording
 
 FAST = ["--modalities", "semg", "--classifiers", "adag,lda", "--n-orders", "0", "--folds", "3"]
 
 
-def _write(directory: Path, sessions: dict[int, tuple[int, ...]]) -> Path:
-    directory.mkdir(parents=True)
-    entries = []
-    for subject, numbers in sessions.items():
-        for k in numbers:
-            rec = make_recording(subject + 10 * k, motions=3, reps=3, frames=False)
-            attrs = {**rec.attrs, "session": k, "class_names": ["open", "close", "point"]}
-            rec = dataclasses.replace(rec, subject_id=subject, attrs=attrs)
-            path = write_recording(directory / f"subject_{subject:02d}_s{k}.h5", rec, compression=None)
-            entries.append(manifest_entry(path, rec))
-    write_manifest(directory, entries, preset="tiny", seed=0, generator_version="test")
-    return directory
-
-
-@pytest.fixture(scope="module")
-def two_sessions(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return _write(tmp_path_factory.mktemp("data") / "two_sessions", {0: (1, 2), 1: (1, 2)})
-
-
-def _run(argv: list[str], capsys) -> tuple[int, str, str]:
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's own refusals
-        code = exc.code
-    captured = capsys.readouterr()
-    assert "Traceback" not in captured.err
-    return code, captured.out, captured.err
-
-
 def test_repeated_and_comma_listed_protocols_are_one_list(
-    two_sessions, tmp_path, capsys, monkeypatch
+    two_sessions, tmp_path, run_cli, monkeypatch
 ) -> None:
     seen = []
 
@@ -63,18 +28,18 @@ def test_repeated_and_comma_listed_protocols_are_one_list(
         [],
     ]
     for extra in runs:
-        code, _, _ = _run(["experiment", str(two_sessions), "--out", str(tmp_path / "r"), *extra], capsys)
+        code, _, _ = run_cli(["experiment", str(two_sessions), "--out", str(tmp_path / "r"), *extra])
         assert code == 130
     assert seen == [("within", "loso")] * 3 + [("loso", "cross-session", "within"), ("within", "loso")]
 
 
 def test_cross_session_in_window_mode_states_what_each_figure_rests_on(
-    two_sessions, tmp_path, capsys
+    two_sessions, tmp_path, run_cli
 ) -> None:
     out_dir = tmp_path / "report"
     argv = ["experiment", str(two_sessions), "--out", str(out_dir), *FAST]
     argv += ["--protocol", "cross-session", "--mode", "window", "--window-s", "0.2", "--step-s", "0.05"]
-    code, out, err = _run([*argv, "--vote", "3"], capsys)
+    code, out, err = run_cli([*argv, "--vote", "3"])
     assert code == 0, err
     assert (
         "protocols: cross-session, cross-session pairs: first; window mode (0.2 s windows every 0.05 s, "
@@ -99,25 +64,25 @@ def test_cross_session_in_window_mode_states_what_each_figure_rests_on(
     ],
 )  # fmt: skip
 def test_bad_protocol_options_are_refused_before_any_work(
-    two_sessions, tmp_path, capsys, extra, message
+    two_sessions, tmp_path, run_cli, extra, message
 ) -> None:
-    code, _, err = _run(
-        ["experiment", str(two_sessions), "--out", str(tmp_path / "r"), *FAST, *extra], capsys
-    )
+    code, _, err = run_cli(["experiment", str(two_sessions), "--out", str(tmp_path / "r"), *FAST, *extra])
     assert code == 2 and err.count("him experiment: error:") == 1
     assert re.search(message, err), err
     assert not (tmp_path / "r").exists()
 
 
-def test_cross_session_without_two_sessions_and_too_long_windows_are_refused(tmp_path, capsys) -> None:
-    one = _write(tmp_path / "one", {0: (1,), 3: (1,)})
-    code, _, err = _run(
-        ["experiment", str(one), "--out", str(tmp_path / "r"), *FAST, "--protocol", "cross-session"], capsys
+def test_cross_session_without_two_sessions_and_too_long_windows_are_refused(
+    tmp_path, write_named_sessions, run_cli
+) -> None:
+    one = write_named_sessions(tmp_path / "one", {0: (1,), 3: (1,)})
+    code, _, err = run_cli(
+        ["experiment", str(one), "--out", str(tmp_path / "r"), *FAST, "--protocol", "cross-session"]
     )
     assert code == 2
     assert "sessions found per subject: subject 0: session 1; subject 3: session 1" in err
     window = ["--protocol", "loso", "--mode", "window", "--window-s", "1.0"]
-    code, _, err = _run(["experiment", str(one), "--out", str(tmp_path / "r"), *FAST, *window], capsys)
+    code, _, err = run_cli(["experiment", str(one), "--out", str(tmp_path / "r"), *FAST, *window])
     assert code == 2
     assert "is longer than the shortest trial, subject 0, session 1, 'open' (motion 0), repetition 0" in err
     assert not (tmp_path / "r").exists()

@@ -11,7 +11,6 @@ from pathlib import Path
 import pytest
 from recognition_fixtures import make_recording
 
-from him.cli.app import main
 from him.data import manifest_entry, recording_filename, write_manifest, write_recording
 
 
@@ -52,17 +51,6 @@ def no_work(monkeypatch):
     monkeypatch.setattr("him.cli.experiment.run_experiment", never)
 
 
-def _run(argv: list[str], capsys) -> tuple[int, str, str]:
-    """Exit code, stderr and stdout of ``him ARGV``."""
-    try:
-        code = main(argv)
-    except SystemExit as exc:  # argparse's own refusals
-        code = exc.code
-    captured = capsys.readouterr()
-    assert "Traceback" not in captured.err
-    return code, captured.err, captured.out
-
-
 @pytest.fixture
 def paths(tmp_path: Path) -> dict[str, str]:
     (tmp_path / "file.txt").write_text("a user's file")
@@ -98,8 +86,8 @@ EXPERIMENT = [
 
 
 @pytest.mark.parametrize(("extra", "message"), EXPERIMENT)
-def test_experiment_refuses_bad_numbers(dataset, paths, no_work, capsys, extra, message) -> None:
-    code, err, _ = _run(["experiment", str(dataset), "--out", paths["report"], *extra], capsys)
+def test_experiment_refuses_bad_numbers(dataset, paths, no_work, run_cli, extra, message) -> None:
+    code, _, err = run_cli(["experiment", str(dataset), "--out", paths["report"], *extra])
     assert code == 2
     assert err.count("him experiment: error:") == 1
     assert re.search(message, err), err
@@ -116,16 +104,16 @@ OUT_CASES = [
 
 
 @pytest.mark.parametrize(("where", "message"), OUT_CASES)
-def test_experiment_refuses_bad_out(dataset, paths, no_work, capsys, where, message) -> None:
-    code, err, _ = _run(["experiment", str(dataset), "--out", paths[where]], capsys)
+def test_experiment_refuses_bad_out(dataset, paths, no_work, run_cli, where, message) -> None:
+    code, _, err = run_cli(["experiment", str(dataset), "--out", paths[where]])
     assert code == 2 and "him experiment: error:" in err
     assert re.search(message, err), err
 
 
 @pytest.mark.skipif(READ_ONLY is None, reason="needs a directory no one can create files in (/sys)")
 @pytest.mark.parametrize("verb", ["train", "experiment"])
-def test_out_in_an_unwritable_folder_is_refused(dataset, no_work, capsys, verb) -> None:
-    code, err, _ = _run([verb, str(dataset), "--out", f"{READ_ONLY}/out.skops"], capsys)
+def test_out_in_an_unwritable_folder_is_refused(dataset, no_work, run_cli, verb) -> None:
+    code, _, err = run_cli([verb, str(dataset), "--out", f"{READ_ONLY}/out.skops"])
     assert (
         code == 2
         and f"him {verb}: error: cannot write {READ_ONLY}/out.skops: no new file can be created" in err
@@ -149,8 +137,8 @@ TRAIN = [
 
 
 @pytest.mark.parametrize(("extra", "message"), TRAIN)
-def test_train_refuses_bad_options(dataset, paths, no_work, capsys, extra, message) -> None:
-    code, err, _ = _run(["train", str(dataset), "--out", paths["fresh"], *extra], capsys)
+def test_train_refuses_bad_options(dataset, paths, no_work, run_cli, extra, message) -> None:
+    code, _, err = run_cli(["train", str(dataset), "--out", paths["fresh"], *extra])
     assert code == 2 and "him train: error:" in err
     assert message in err, err
     assert not Path(paths["fresh"]).exists()
@@ -165,14 +153,14 @@ TRAIN_OUT = [
 
 
 @pytest.mark.parametrize(("where", "message"), TRAIN_OUT)
-def test_train_refuses_bad_out(dataset, paths, no_work, capsys, where, message) -> None:
-    code, err, _ = _run(["train", str(dataset), "--modality", "semg", "--out", paths[where]], capsys)
+def test_train_refuses_bad_out(dataset, paths, no_work, run_cli, where, message) -> None:
+    code, _, err = run_cli(["train", str(dataset), "--modality", "semg", "--out", paths[where]])
     assert code == 2 and "him train: error:" in err
     assert message in err, err
     assert Path(paths["existing_model"]).read_text() == "a previous model"
 
 
-def test_train_overwrite_replaces_an_existing_model(dataset, paths, capsys) -> None:
+def test_train_overwrite_replaces_an_existing_model(dataset, paths, run_cli) -> None:
     argv = [
         "train",
         str(dataset),
@@ -183,9 +171,9 @@ def test_train_overwrite_replaces_an_existing_model(dataset, paths, capsys) -> N
         "--out",
         paths["existing_model"],
     ]
-    code, _, out = _run([*argv, "--overwrite"], capsys)
+    code, out, _ = run_cli([*argv, "--overwrite"])
     assert code == 0 and "model written to" in out
-    code, _, out = _run(["evaluate", paths["existing_model"], str(dataset)], capsys)
+    code, out, _ = run_cli(["evaluate", paths["existing_model"], str(dataset)])
     assert code == 0 and "accuracy 100.00 %" in out
 
 
@@ -196,16 +184,16 @@ def test_train_overwrite_replaces_an_existing_model(dataset, paths, capsys) -> N
         (["evaluate", "{tmp}/file.txt", "{data}"], "file.txt is not a him model file"),
     ],
 )
-def test_evaluate_refuses_bad_model_paths(dataset, tmp_path, paths, no_work, capsys, argv, message) -> None:
+def test_evaluate_refuses_bad_model_paths(dataset, tmp_path, paths, no_work, run_cli, argv, message) -> None:
     argv = [a.format(tmp=tmp_path, data=dataset) for a in argv]
-    code, err, _ = _run(argv, capsys)
+    code, _, err = run_cli(argv)
     assert code == 2 and "him evaluate: error:" in err and message in err, err
 
 
-def test_file_system_errors_are_clean(dataset, paths, monkeypatch, capsys) -> None:
+def test_file_system_errors_are_clean(dataset, paths, monkeypatch, run_cli) -> None:
     def denied(*args, **kwargs):
         raise PermissionError(13, "Permission denied", str(dataset / "subject_00.h5"))
 
     monkeypatch.setattr("him.cli.recognition.load_trials", denied)
-    code, err, _ = _run(["train", str(dataset), "--out", paths["fresh"]], capsys)
+    code, _, err = run_cli(["train", str(dataset), "--out", paths["fresh"]])
     assert code == 2 and "him train: error: [Errno 13] Permission denied:" in err

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from him.depth import _segment_fast, curvature
+from him.depth import _segment_fast, curvature, disc_sums
 from him.depth.camera import KINECT_V1
 from him.depth.color import skin_ycbcr
 from him.depth.disparity import correlated_noise_int, noise_margin
@@ -158,9 +158,9 @@ def test_disc_sums_compiled_equal_numpy(n_radii: int) -> None:
     m = np.pad(_blobs(rng, (90, 110), 5), 30)
     ys, xs = np.nonzero(cv2.morphologyEx(m, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)))
     radii = np.sort(rng.uniform(0.6, 28.0, n_radii))
-    fast = curvature._disc_sums(m, ys, xs, radii)
-    assert np.array_equal(fast, curvature._disc_sums_numpy(m, ys, xs, radii))
-    flipped = curvature._disc_sums(np.ascontiguousarray(m.T), xs, ys, radii)
+    fast = disc_sums.disc_sums(m, ys, xs, radii)
+    assert np.array_equal(fast, disc_sums._disc_sums_numpy(m, ys, xs, radii))
+    flipped = disc_sums.disc_sums(np.ascontiguousarray(m.T), xs, ys, radii)
     assert np.array_equal(flipped, fast)  # symmetric discs, exact sums
 
 

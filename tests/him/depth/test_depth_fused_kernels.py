@@ -8,7 +8,7 @@ import importlib.util
 import numpy as np
 import pytest
 
-from him.depth import _segment_fast, curvature, segment
+from him.depth import _segment_fast, curvature, disc_sums, segment
 from him.depth.features import _distance
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba is not installed")
@@ -62,11 +62,11 @@ def test_near_mask_is_depth_mask_and_skin(monkeypatch: pytest.MonkeyPatch) -> No
 
 
 def test_disc_table_cache_stays_within_its_budget(kernels, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(curvature, "_TABLE_CACHE_BYTES", 1 << 20)
-    monkeypatch.setattr(curvature, "_table_cache", type(curvature._table_cache)())
-    tables = [curvature._tables(kernels, np.linspace(2.0, 20.0 + i / 7, 15), 24) for i in range(12)]
-    cache = curvature._table_cache
+    monkeypatch.setattr(disc_sums, "_TABLE_CACHE_BYTES", 1 << 20)
+    monkeypatch.setattr(disc_sums, "_table_cache", type(disc_sums._table_cache)())
+    tables = [disc_sums.row_tables(kernels, np.linspace(2.0, 20.0 + i / 7, 15), 24) for i in range(12)]
+    cache = disc_sums._table_cache
     assert 1 <= len(cache) < 12
     assert sum(t.nbytes + s.nbytes for t, s in cache.values()) <= 1 << 20
-    again = curvature._tables(kernels, np.linspace(2.0, 20.0 + 11 / 7, 15), 24)  # the latest is kept
+    again = disc_sums.row_tables(kernels, np.linspace(2.0, 20.0 + 11 / 7, 15), 24)  # the latest is kept
     assert again[0] is tables[-1][0] and not again[0].flags.writeable

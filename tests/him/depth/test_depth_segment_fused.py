@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from him.depth import _segment_fast, segment
+from him.depth import _segment_fast, hand_mask, segment
 from him.depth.camera import CameraIntrinsics
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba is not installed")
@@ -132,7 +132,7 @@ def test_fused_mask_steps_equal_the_steps(k, smoothing_px: int) -> None:
             assert fused is not None
             code, skin, hand, v, area, z_hand = fused
             seen.add(code)
-            s_hand, s_skin, s_v, s_area, s_z = segment._mask_steps(z, c, lim, p)
+            s_hand, s_skin, s_v, s_area, s_z = hand_mask.mask_steps(z, c, lim, p)
             assert (s_hand is None) == (code in (1, 2))
             if code in (1, 2):
                 assert (s_skin is None) == (code == 1)

@@ -3,8 +3,8 @@
 
 * :func:`palm_start` and :func:`palm_circle`: the template pixel nearest the mask's centroid, then
   the hill climb on the exact Euclidean distance to the nearest non-hand pixel, evaluated only where
-  the climb looks (``cv2.distanceTransform(DIST_L2, DIST_MASK_PRECISE)`` over the frame is exact,
-  ``sqrt`` of an integer squared distance in float32), in the hand's bounding box;
+  the climb looks (:func:`him.depth.palm.hand_distance` over the frame: ``sqrt`` of an exact integer
+  squared distance, correctly rounded to float32), in the hand's bounding box;
 * :func:`palm_fit`: the Gaussian density (:func:`him.depth._mask_kernels.gaussian_density`), both and
   the bounding box in one call.
 """

@@ -3,18 +3,33 @@
 The point density is the mask filtered with a Gaussian, the template the mask where the density reaches
 ``template_threshold`` times its largest value on the hand, the start the template pixel nearest the
 mask's centroid, and the circle the end of a hill climb on the Euclidean distance transform of the mask
-(pixels outside the frame count as not-hand). With numba the steps run compiled with the same result
-(:func:`him.depth._segment_fast.density_start`; the radius is then the correctly rounded distance).
+(:func:`hand_distance`). With numba the steps run compiled with the same result
+(:func:`him.depth._segment_fast.density_start`).
 """
 
 from __future__ import annotations
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from him.depth import _segment_fast as _fast
 
-__all__ = ["palm_circle"]
+__all__ = ["hand_distance", "palm_circle"]
+
+
+def hand_distance(hand: np.ndarray) -> np.ndarray:
+    """(H, W) float32 Euclidean distance of each hand pixel to the nearest pixel that is not hand (pixels
+    outside the frame count as not-hand), correctly rounded; 0 off the hand.
+
+    The distance is the square root of an exact integer squared distance (scipy's exact transform, in
+    float64, then rounded to float32: for square roots the double rounding is harmless), so it is the
+    compiled path's distance bit for bit. ``cv2.distanceTransform(DIST_L2, DIST_MASK_PRECISE)`` is not
+    used: its float32 results differ in the last bit from the correctly rounded ones, and from run to
+    run with the addresses of its buffers.
+    """
+    d = ndimage.distance_transform_edt(np.pad(hand, 1))
+    return d[1:-1, 1:-1].astype(np.float32)
 
 
 def _hill_climb(dist: np.ndarray, start: tuple[int, int], step: int = 2) -> tuple[int, int]:
@@ -56,6 +71,6 @@ def palm_circle(
     vv, uu = np.nonzero(hand)
     cy, cx = vv.mean(), uu.mean()
     k = int(np.argmin((rows - cy) ** 2 + (cols - cx) ** 2))
-    dist = cv2.distanceTransform(np.pad(hand_u8, 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    dist = hand_distance(hand)
     r, c = _hill_climb(dist, (int(rows[k]), int(cols[k])))
     return (float(c), float(r)), max(float(dist[r, c]) - 0.5, 0.5)

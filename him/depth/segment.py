@@ -26,7 +26,7 @@ The pipeline, in the paper's order:
 
 A frame that cannot be segmented gives ``valid=False`` and a ``reason``; nothing here raises on
 image content, only on malformed input. With numba the passes run compiled with the same results
-(:mod:`him.depth._segment_fast`; the palm radius is then the correctly rounded distance).
+(:mod:`him.depth._segment_fast`), bit for bit.
 """
 
 from __future__ import annotations

@@ -156,13 +156,12 @@ def test_segment_hand_compiled_equals_numpy(monkeypatch: pytest.MonkeyPatch) -> 
             monkeypatch.setenv("HIM_DEPTH_BACKEND", "numpy")
             ref = segment.segment_hand(depth, c, cam, p)
             assert np.array_equal(fast.mask, ref.mask) and fast.reason == ref.reason
-            assert (fast.center, fast.depth_ref_m, fast.depth_hand_m) == (
+            assert (fast.center, fast.palm_radius_px, fast.depth_ref_m, fast.depth_hand_m) == (
                 ref.center,
+                ref.palm_radius_px,
                 ref.depth_ref_m,
                 ref.depth_hand_m,
             )
-            # The compiled palm radius is the correctly rounded distance (see him.depth.segment).
-            assert fast.palm_radius_px == pytest.approx(ref.palm_radius_px, rel=1e-6)
             reasons.add(fast.reason.split(" ")[0] if fast.reason else "valid")
     assert "valid" in reasons and len(reasons) >= 3
 

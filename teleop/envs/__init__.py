@@ -16,10 +16,11 @@ declares :func:`register_envs` under Gymnasium's ``gymnasium.envs`` entry-point 
 Gymnasium's releases before 1.0 call when they are imported; 1.x no longer reads that group.
 Registration only records the ids: nothing of MuJoCo is built until an environment is made.
 
-Modules: one file per environment version (``hand_primitive_v0``, ``him_teleop_v0``);
-``primitive_executor`` (the hand side of HIMTeleop: commands → primitives on the physical objects),
-``rendering`` (colour and Kinect-like depth frames of a task), ``policies`` (random, expert and
-recogniser policies, and their evaluation over seeded episodes).
+Modules: one file per environment version (``hand_primitive_v0``, ``him_teleop_v0``), the checks
+of its arguments beside it (``hand_primitive_args``, ``him_teleop_args``); ``primitive_executor``
+(the hand side of HIMTeleop: commands → primitives on the physical objects), ``rendering`` (colour
+and Kinect-like depth frames of a task), ``policies`` (random, expert and recogniser policies, and
+their evaluation over seeded episodes).
 """
 
 from __future__ import annotations

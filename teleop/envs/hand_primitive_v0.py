@@ -1,4 +1,8 @@
-"""``him/HandPrimitive-v0``: a hand performs one in-hand primitive on its physical object."""
+"""``him/HandPrimitive-v0``: a hand performs one in-hand primitive on its physical object.
+
+The environment, :class:`HandPrimitiveEnv`; the checks of its arguments and reset options are in
+:mod:`teleop.envs.hand_primitive_args`.
+"""
 
 from __future__ import annotations
 
@@ -10,8 +14,15 @@ import gymnasium as gym
 import numpy as np
 
 from him._validation import format_choices
-from him.errors import HimError, InvalidInputError
+from him.errors import InvalidInputError
 from him.motions import MOTIONS, get_motion
+from teleop.envs.hand_primitive_args import (
+    check_hand_scale_range,
+    check_lookahead,
+    check_reset_options,
+    check_scale,
+    check_weight,
+)
 from teleop.envs.rendering import DEFAULT_HEIGHT, DEFAULT_WIDTH, TaskRenderer
 from teleop.hands.description import resolve_hand
 from teleop.manip import GripExpert, ManipulationTask
@@ -25,24 +36,6 @@ LOOKAHEAD = (1, 5, 10)
 """Default steps ahead at which the observation shows the demonstrated targets."""
 HAND_SCALE_STEP = 0.05
 """Hand sizes drawn from the seed are rounded to this step, so that their compiled models are cached."""
-OPTION_KEYS = ("motion", "hand")
-"""Keys that ``reset(options=...)`` accepts."""
-
-
-def _weight(value: object, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InvalidInputError(f"{name} must be a finite number >= 0, got {value!r}")
-    v = float(value)
-    if not np.isfinite(v) or v < 0:
-        raise InvalidInputError(f"{name} must be a finite number >= 0, got {value!r}")
-    return v
-
-
-def _scale(value: object, name: str) -> float:
-    v = _weight(value, name)
-    if v <= 0:
-        raise InvalidInputError(f"{name} must be a finite number > 0, got {value!r}")
-    return v
 
 
 class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -167,13 +160,13 @@ class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
         self.hand = resolve_hand(hand)
         self._hand_arg = hand
         self.motion = None if motion is None else get_motion(motion).id
-        self.tip_weight = _weight(tip_weight, "tip_weight")
-        self.object_weight = _weight(object_weight, "object_weight")
-        self.tip_scale_m = _scale(tip_scale_m, "tip_scale_m")
-        self.object_scale_m = _scale(object_scale_m, "object_scale_m")
-        self.object_scale_rad = _scale(object_scale_rad, "object_scale_rad")
-        self.lookahead = self._check_lookahead(lookahead)
-        self.hand_scale_range = self._check_scales(hand_scale_range)
+        self.tip_weight = check_weight(tip_weight, "tip_weight")
+        self.object_weight = check_weight(object_weight, "object_weight")
+        self.tip_scale_m = check_scale(tip_scale_m, "tip_scale_m")
+        self.object_scale_m = check_scale(object_scale_m, "object_scale_m")
+        self.object_scale_rad = check_scale(object_scale_rad, "object_scale_rad")
+        self.lookahead = check_lookahead(lookahead)
+        self.hand_scale_range = check_hand_scale_range(hand_scale_range)
         if not isinstance(randomize, bool):
             raise InvalidInputError(f"randomize must be True or False, got {randomize!r}")
         self.randomize = randomize
@@ -217,70 +210,19 @@ class HandPrimitiveEnv(gym.Env[np.ndarray, np.ndarray]):
         self._done = True
         self._scale_now = 1.0
 
-    # -- arguments ---------------------------------------------------------------------------------
-    @staticmethod
-    def _check_lookahead(lookahead: object) -> tuple[int, ...]:
-        if isinstance(lookahead, str | bytes) or not isinstance(lookahead, Sequence) or not lookahead:
-            raise InvalidInputError(
-                f"lookahead must be a non-empty sequence of positive integers, got {lookahead!r}"
-            )
-        out = []
-        for k in lookahead:
-            if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
-                raise InvalidInputError(
-                    f"lookahead must hold positive integers (steps ahead), got {lookahead!r}"
-                )
-            out.append(int(k))
-        return tuple(out)
-
-    @staticmethod
-    def _check_scales(rng: object) -> tuple[float, float]:
-        try:
-            lo, hi = (float(x) for x in rng)  # type: ignore[union-attr]
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"hand_scale_range must be (lo, hi), got {rng!r}") from None
-        if not (0.85 <= lo <= hi <= 1.15):
-            raise InvalidInputError(f"hand_scale_range must satisfy 0.85 <= lo <= hi <= 1.15, got {rng!r}")
-        return lo, hi
-
+    # -- tasks -------------------------------------------------------------------------------------
     def _get_task(self, motion: int, scale: float) -> ManipulationTask:
         key = (motion, scale)
         if key not in self._tasks:
             self._tasks[key] = ManipulationTask(self.hand, motion, hand_scale=scale, control_hz=CONTROL_HZ)
         return self._tasks[key]
 
-    def _check_options(self, options: dict[str, Any] | None) -> int | None:
-        if options is None:
-            return None
-        if not isinstance(options, dict):
-            raise InvalidInputError(f"options must be a dict or None, got {type(options).__name__}")
-        unknown = [k for k in options if k not in OPTION_KEYS]
-        if unknown:
-            raise InvalidInputError(
-                f"unknown reset option(s) {format_choices(unknown)}; expected some of: "
-                f"{format_choices(OPTION_KEYS)}"
-            )
-        if "hand" in options:
-            name = options["hand"]
-            try:
-                asked = resolve_hand(name)
-            except HimError as e:
-                raise InvalidInputError(f"reset option hand: {e}") from None
-            if asked.mjcf != self.hand.mjcf or asked.fingers != self.hand.fingers:
-                raise InvalidInputError(
-                    f"reset option hand={name!r} differs from this env's hand {self.hand.name!r}; the hand "
-                    "is fixed when the env is made (its spaces depend on it): make a new env with hand=..."
-                )
-        if "motion" in options and options["motion"] is not None:
-            return get_motion(options["motion"]).id
-        return None
-
     # -- gymnasium API -----------------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        asked = self._check_options(options)
+        asked = check_reset_options(options, self.hand)
         rng = self.np_random
         motion = asked if asked is not None else self.motion
         if motion is None:

@@ -1,4 +1,8 @@
-"""``him/HIMTeleop-v0``: closed-loop evaluation of a recogniser on a hand with physical objects."""
+"""``him/HIMTeleop-v0``: closed-loop evaluation of a recogniser on a hand with physical objects.
+
+The environment, :class:`HIMTeleopEnv`; the checks of its arguments, reset options and actions are
+in :mod:`teleop.envs.him_teleop_args`.
+"""
 
 from __future__ import annotations
 
@@ -12,11 +16,20 @@ from him._validation import check_real, format_choices
 from him.emg.envelope import CALIBRATION_S
 from him.emg.subject import SubjectModel
 from him.errors import InvalidInputError
-from him.motions import MOTIONS, REST_LABEL, get_motion
+from him.motions import MOTIONS, REST_LABEL
 from him.recognition.checks import EMG_LIMIT_UV
+from teleop.envs.him_teleop_args import (
+    check_action,
+    check_count,
+    check_flag,
+    check_initial_rest_s,
+    check_motion_ids,
+    check_reset_options,
+    check_session,
+    check_subject_ids,
+)
 from teleop.envs.primitive_executor import REST_ACTION, PrimitiveExecutor
 from teleop.generate.live import SimulatedSubject
-from teleop.generate.live_args import check_live_args
 from teleop.generate.protocol import get_preset
 
 __all__ = ["HOP_S", "REST_ACTION", "WINDOW_S", "HIMTeleopEnv"]
@@ -25,34 +38,11 @@ WINDOW_S = 0.2
 """Length of the observed sEMG window, s (the recognisers' window)."""
 HOP_S = 0.05
 """Stream time of one step, s (the recognisers' hop): the env runs at 20 Hz."""
-OPTION_KEYS = ("motions", "subject", "hand")
-"""Keys that ``reset(options=...)`` accepts."""
-
-
-def _flag(value: object, name: str) -> bool:
-    if not isinstance(value, bool | np.bool_):
-        raise InvalidInputError(f"{name} must be True or False, got {value!r}")
-    return bool(value)
-
-
-def _count(value: object, name: str, lo: int, hi: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or not lo <= value <= hi:
-        raise InvalidInputError(f"{name} must be an integer in {lo}–{hi}, got {value!r}")
-    return int(value)
 
 
 def _copy_report(report: dict[str, Any]) -> dict[str, Any]:
     """A copy of an executor's report (flat, but for its ``metrics`` dict of floats), or ``{}``."""
     return {**report, "metrics": dict(report["metrics"])} if report else {}
-
-
-def _motion_ids(motions: object, name: str) -> tuple[int, ...]:
-    if isinstance(motions, str | bytes) or not isinstance(motions, Sequence) or len(motions) == 0:
-        raise InvalidInputError(
-            f"{name} must be a non-empty sequence of motion ids 0–9 or names "
-            f"({format_choices(m.name for m in MOTIONS)}), got {motions!r}"
-        )
-    return tuple(get_motion(m).id for m in motions)
 
 
 class HIMTeleopEnv(gym.Env):
@@ -179,42 +169,27 @@ class HIMTeleopEnv(gym.Env):
                 f"{format_choices(self.metadata['render_modes'])}"
             )
         self.render_mode = render_mode
-        self.n_motions = _count(n_motions, "n_motions", 1, 50)
-        self.motions = tuple(m.id for m in MOTIONS) if motions is None else _motion_ids(motions, "motions")
-        self.include_kinect = _flag(include_kinect, "include_kinect")
+        self.n_motions = check_count(n_motions, "n_motions", 1, 50)
+        self.motions = (
+            tuple(m.id for m in MOTIONS) if motions is None else check_motion_ids(motions, "motions")
+        )
+        self.include_kinect = check_flag(include_kinect, "include_kinect")
         self.switch_penalty = check_real(switch_penalty, "switch_penalty", low=0.0, high=1e6)
         self.success_bonus = check_real(success_bonus, "success_bonus", low=0.0, high=1e6)
-        if initial_rest_s != initial_rest_s or not CALIBRATION_S <= initial_rest_s <= 600:
-            raise InvalidInputError(
-                f"initial_rest_s must be {CALIBRATION_S:g}–600 s (the online segmenter calibrates on the "
-                f"first {CALIBRATION_S:g} s, which must be rest), got {initial_rest_s!r}"
-            )
-        if isinstance(subject_ids, str) or not isinstance(subject_ids, Sequence) or not subject_ids:
-            raise InvalidInputError(
-                f"subject_ids must be a non-empty sequence of ids ≥ 0, got {subject_ids!r}"
-            )
-        self.subject_ids = tuple(_count(s, "a subject id", 0, 10**6) for s in subject_ids)
-        self.population_seed = _count(population_seed, "population_seed", 0, 2**32 - 1)
-        self.difficulty = difficulty
-        self.rest_s, self.initial_rest_s = rest_s, float(initial_rest_s)
+        self.initial_rest_s = check_initial_rest_s(initial_rest_s)
+        self.subject_ids = check_subject_ids(subject_ids)
+        self.population_seed = check_count(population_seed, "population_seed", 0, 2**32 - 1)
+        self.difficulty, self.rest_s = difficulty, rest_s
         self.protocol = get_preset("paper").replace(store_rgb=False)
         # Checks rest_s and difficulty now, before any episode starts.
-        SubjectModel.sample(self.subject_ids[0], self.population_seed, difficulty)
-        check_live_args(
-            subject=0,
-            motions=None,
-            n_motions=1,
-            rest_s=rest_s,
-            initial_rest_s=initial_rest_s,
+        check_session(
+            self.subject_ids[0],
+            self.population_seed,
+            difficulty,
+            rest_s,
+            initial_rest_s,
             chunk_s=HOP_S,
-            realtime=False,
-            frames=False,
-            seed=0,
-            difficulty=None,
             protocol=self.protocol,
-            prefetch=False,
-            t0=0.0,
-            history_s=60.0,
         )
         self.executor = PrimitiveExecutor(
             hand,
@@ -244,21 +219,8 @@ class HIMTeleopEnv(gym.Env):
 
     # -- episode ---------------------------------------------------------------------------------
     def _options(self, options: dict[str, Any] | None) -> tuple[tuple[int, ...] | None, int | None]:
-        if options is None:
-            return None, None
-        if not isinstance(options, dict):
-            raise InvalidInputError(f"options must be a dict, got {type(options).__name__}")
-        unknown = sorted(set(options) - set(OPTION_KEYS))
-        if unknown:
-            raise InvalidInputError(
-                f"unknown reset option(s) {format_choices(map(repr, unknown))}; expected any of: "
-                f"{format_choices(OPTION_KEYS)}"
-            )
-        motions = None if "motions" not in options else _motion_ids(options["motions"], "options['motions']")
-        subject = (
-            None if "subject" not in options else _count(options["subject"], "options['subject']", 0, 10**6)
-        )
-        if "hand" in options:
+        motions, subject = check_reset_options(options)
+        if options is not None and "hand" in options:
             self.executor.set_hand(options["hand"])
         return motions, subject
 
@@ -333,26 +295,7 @@ class HIMTeleopEnv(gym.Env):
         """The oracle's action: the subject's true label at the end of the observed window (10 = rest)."""
         return int(self._label)
 
-    def _check_action(self, action: object) -> int:
-        a = action
-        if isinstance(a, np.ndarray | np.generic):
-            if a.shape != ():
-                raise InvalidInputError(
-                    f"action must be one integer 0–10 (Discrete(11)), got an array of shape {a.shape}"
-                )
-            if not np.issubdtype(a.dtype, np.integer):
-                raise InvalidInputError(f"action must be an integer 0–10 (Discrete(11)), got dtype {a.dtype}")
-            a = a.item()
-        if isinstance(a, bool) or not isinstance(a, int):
-            raise InvalidInputError(
-                f"action must be an integer 0–10 (Discrete(11)), got {type(action).__name__} {action!r}"
-            )
-        if not 0 <= a <= REST_ACTION:
-            raise InvalidInputError(
-                f"action {a} is outside Discrete(11): 0–9 are the motions "
-                f"({format_choices(f'{m.id}={m.name}' for m in MOTIONS)}), 10 is rest"
-            )
-        return a
+    _check_action = staticmethod(check_action)  # step()'s check of its action
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
         """Execute ``action`` for one 50 ms hop; see the class docstring."""

@@ -1,7 +1,9 @@
 """A live EMG stream from the Lab Streaming Layer (LSL), with optional true labels from a marker stream.
 
 :class:`LSLSource` resolves an EMG stream by name through ``pylsl`` (the ``lsl`` extra) and serves it
-through the :class:`~him.stream.source.Source` contract. How LSL's behaviour is handled:
+through the :class:`~him.stream.source.Source` contract; finding a stream and the opened inlets
+(:class:`~him.stream.lsl_inlet.LSLInlet`) are in :mod:`him.stream.lsl_inlet`. How LSL's behaviour is
+handled:
 
 * **Format.** Any channel count and any regular rate, both taken from the stream's info; samples of
   any numeric channel format arrive as float32. Irregular-rate streams (``nominal_srate = 0``, such as
@@ -44,6 +46,7 @@ import numpy as np
 from him._validation import check_positive
 from him.errors import InvalidInputError
 from him.stream._pylsl import channel_metadata, import_pylsl, units_from_lsl
+from him.stream.lsl_inlet import LSLInlet, resolve_stream, stream_format
 from him.stream.markers import MarkerTrack
 from him.stream.source import Chunk, Source, check_timeout, check_units
 
@@ -75,68 +78,6 @@ def _check_name(name: object, what: str) -> str:
     if not isinstance(name, str) or not name.strip():
         raise InvalidInputError(f"{what} must be a non-empty stream name, got {name!r}")
     return name
-
-
-def _resolve(pylsl: Any, name: str, timeout: float, what: str) -> Any:
-    """The StreamInfo of the stream called ``name``; raise listing the visible streams if absent."""
-    infos = pylsl.resolve_byprop("name", name, 1, timeout)
-    if not infos:
-        visible = sorted({f"{i.name()} ({i.type()})" for i in pylsl.resolve_streams(min(timeout, 1.0))})
-        raise InvalidInputError(
-            f"no LSL {what} stream named {name!r} found within {timeout:g} s; visible streams: "
-            f"{', '.join(visible) if visible else 'none'}"
-        )
-    if len(infos) > 1:
-        logger.warning(
-            "%d LSL streams are named %r; reading the first (source_id %r)",
-            len(infos),
-            name,
-            infos[0].source_id(),
-        )
-    return infos[0]
-
-
-def _format(info: Any) -> tuple[str, int, float, int]:
-    """What a stream must keep to be read on after a reconnection: type, channels, rate, format."""
-    return (info.type(), int(info.channel_count()), float(info.nominal_srate()), int(info.channel_format()))
-
-
-class _Inlet:
-    """One opened inlet: the full info fetched once, the stream subscribed, the clock offset."""
-
-    def __init__(
-        self, pylsl: Any, info: Any, *, timeout: float, buffer_s: float, recover: bool, offset: float = 0.0
-    ) -> None:
-        self._pylsl = pylsl
-        buflen = max(1, int(np.ceil(buffer_s)))
-        self.inlet = pylsl.StreamInlet(info, max_buflen=buflen, recover=recover)
-        # The full info must be cached before the first pull: liblsl's pull_chunk asks for it without
-        # a timeout, which blocks for as long as the stream is lost.
-        self.info = self.inlet.info(timeout)
-        self.inlet.open_stream(timeout)
-        self.offset = offset
-
-    def estimate_offset(self, timeout: float) -> None:
-        """Wait up to ``timeout`` s for liblsl's first clock-offset estimate (about 0.6 s)."""
-        try:
-            self.offset = float(self.inlet.time_correction(timeout))
-        except self._pylsl.util.TimeoutError:
-            logger.warning(
-                "no clock offset of %r within %g s; assuming %g", self.info.name(), timeout, self.offset
-            )
-
-    def refresh_offset(self) -> None:
-        """Take liblsl's latest background estimate of the clock offset, if it has one."""
-        try:
-            self.offset = float(self.inlet.time_correction(0.0))
-        except (self._pylsl.util.TimeoutError, self._pylsl.util.LostError):
-            pass  # keep the previous estimate
-
-    def close(self) -> None:
-        try:
-            self.inlet.close_stream()
-        except Exception:  # closing a dead inlet must not raise
-            logger.debug("closing an LSL inlet failed", exc_info=True)
 
 
 class LSLSource(Source):
@@ -198,7 +139,7 @@ class LSLSource(Source):
         self._track = None if self.marker_name is None else MarkerTrack(class_names)
         self._pylsl = pylsl = import_pylsl()
 
-        info = _resolve(pylsl, self.name, timeout, "EMG")
+        info = resolve_stream(pylsl, self.name, timeout, "EMG")
         fs = float(info.nominal_srate())
         if fs <= 0:
             raise InvalidInputError(
@@ -209,8 +150,8 @@ class LSLSource(Source):
             raise InvalidInputError(f"LSL stream {self.name!r} carries strings; an EMG source needs numbers")
         self._fs, self._n_channels = fs, int(info.channel_count())
         self.source_id = str(info.source_id())
-        self._format = _format(info)
-        self._emg: _Inlet | None = self._open(info, timeout)
+        self._format = stream_format(info)
+        self._emg: LSLInlet | None = self._open(info, timeout)
         labels, lsl_units = channel_metadata(self._emg.info)
         self._names = tuple(lab or f"ch{j}" for j, lab in enumerate(labels))
         try:
@@ -230,11 +171,13 @@ class LSLSource(Source):
         n_max = max(1, round(max_chunk_s * fs))
         self._buf = np.empty((n_max, self._n_channels), dtypes[info.channel_format()])
 
-        self._markers: _Inlet | None = None
+        self._markers: LSLInlet | None = None
         if self._track is not None:
             self._track.tolerance_s = 0.5 / fs
             try:
-                self._markers = self._open(_resolve(pylsl, self.marker_name, timeout, "marker"), timeout)
+                self._markers = self._open(
+                    resolve_stream(pylsl, self.marker_name, timeout, "marker"), timeout
+                )
             except BaseException:
                 self._emg.close()
                 raise
@@ -251,8 +194,8 @@ class LSLSource(Source):
         self._lost_offset = 0.0
         self._unknown_markers: set[str] = set()
 
-    def _open(self, info: Any, timeout: float, offset: float = 0.0) -> _Inlet:
-        return _Inlet(
+    def _open(self, info: Any, timeout: float, offset: float = 0.0) -> LSLInlet:
+        return LSLInlet(
             self._pylsl, info, timeout=timeout, buffer_s=self._buffer_s, recover=self._recover, offset=offset
         )
 
@@ -386,7 +329,7 @@ class LSLSource(Source):
         pylsl = self._pylsl
         infos = pylsl.resolve_byprop("name", self.name, 1, max(timeout, 0.05))
         for info in infos:
-            if _format(info) != self._format:
+            if stream_format(info) != self._format:
                 logger.warning("LSL stream %r is back with another format; not reconnecting", self.name)
                 continue
             try:

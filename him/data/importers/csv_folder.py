@@ -31,7 +31,8 @@ import numpy as np
 from him._validation import format_choices
 from him.data.importers.core import ImportOptions, Provenance, assemble
 from him.data.importers.labels import is_rest
-from him.data.importers.paths import SourceFile, list_source_files, sha256_file
+from him.data.importers.paths import SourceFile, list_source_files
+from him.data.manifest import file_sha256
 from him.data.recording import Recording
 from him.errors import DataFormatError, InvalidInputError
 from him.motions import REST_LABEL
@@ -247,7 +248,7 @@ def _recording(
             )
         blocks.append(values)
         names = names or header
-        hashes.append((t.src.relative, sha256_file(t.src.path)))
+        hashes.append((t.src.relative, file_sha256(t.src.path)))
     lengths = np.array([b.shape[0] for b in blocks])
     listing = "".join(f"{h}  {r}\n" for r, h in hashes).encode()
     prov = Provenance(

@@ -21,7 +21,8 @@ import numpy as np
 
 from him.data.importers.core import ImportOptions, Provenance, assemble, missing_extra, parse_unit
 from him.data.importers.labels import events_to_labels, resolve_classes
-from him.data.importers.paths import SourceFile, sha256_file
+from him.data.importers.paths import SourceFile
+from him.data.manifest import file_sha256
 from him.data.recording import Recording
 from him.errors import DataFormatError
 
@@ -89,7 +90,7 @@ def import_edf(src: SourceFile, options: ImportOptions) -> Recording:
         values,
         where=where,
         provenance=Provenance(
-            src.relative, sha256_file(src.path), "edf", f"pyedflib {importlib.metadata.version('pyedflib')}"
+            src.relative, file_sha256(src.path), "edf", f"pyedflib {importlib.metadata.version('pyedflib')}"
         ),
         options=options,
         fs=fs,

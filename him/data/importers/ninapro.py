@@ -30,7 +30,8 @@ from him.data.hdf5_probe import probe
 from him.data.hdf5_scan import structure_problems
 from him.data.importers.core import ImportOptions, Provenance, assemble
 from him.data.importers.labels import integer_labels
-from him.data.importers.paths import SourceFile, sha256_file
+from him.data.importers.paths import SourceFile
+from him.data.manifest import file_sha256
 from him.data.recording import Recording
 from him.errors import DataFormatError
 
@@ -154,7 +155,7 @@ def import_ninapro(src: SourceFile, options: ImportOptions) -> Recording:
     return assemble(
         emg,
         where=where,
-        provenance=Provenance(src.relative, sha256_file(src.path), "ninapro"),
+        provenance=Provenance(src.relative, file_sha256(src.path), "ninapro"),
         options=options,
         fs=float(fs) if fs is not None else None,
         units=None,

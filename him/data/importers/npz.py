@@ -31,7 +31,8 @@ import numpy as np
 
 from him.data.importers.core import EMG_UNITS, ImportOptions, Provenance, assemble, parse_unit
 from him.data.importers.labels import build_trials, integer_labels
-from him.data.importers.paths import SourceFile, sha256_file
+from him.data.importers.paths import SourceFile
+from him.data.manifest import file_sha256
 from him.data.real import MYO_CLASS_NAMES, MYO_FS_NOMINAL
 from him.data.recording import Recording
 from him.errors import DataFormatError
@@ -105,7 +106,7 @@ def _emg_and_labels(data: dict[str, np.ndarray], where: str) -> tuple[np.ndarray
 
 
 def _provenance(src: SourceFile, importer: str) -> Provenance:
-    return Provenance(src.relative, sha256_file(src.path), importer)
+    return Provenance(src.relative, file_sha256(src.path), importer)
 
 
 def import_npz(src: SourceFile, options: ImportOptions) -> Recording:

@@ -1,4 +1,5 @@
-"""Files of an import source: a safe walk of a folder, and the SHA-256 that provenance records.
+"""Files of an import source: a safe walk of a folder (the SHA-256 that provenance records is
+:func:`him.data.manifest.file_sha256`).
 
 A folder of recordings is untrusted input: :func:`list_source_files` never follows a symbolic link
 (to a file or a folder), never leaves the folder, skips hidden entries (names starting with ".") and
@@ -7,7 +8,6 @@ descends at most :data:`MAX_DEPTH` levels. What it skips is logged.
 
 from __future__ import annotations
 
-import hashlib
 import logging
 import os
 from pathlib import Path
@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 from him.errors import DataFormatError
 
-__all__ = ["MAX_DEPTH", "SourceFile", "list_source_files", "sha256_file"]
+__all__ = ["MAX_DEPTH", "SourceFile", "list_source_files"]
 
 log = logging.getLogger(__name__)
 
@@ -29,15 +29,6 @@ class SourceFile(NamedTuple):
     path: Path
     relative: str
     """Its name relative to the source folder, POSIX style (the file name when the source is a file)."""
-
-
-def sha256_file(path: Path) -> str:
-    """Hex SHA-256 of the file's bytes."""
-    digest = hashlib.sha256()
-    with path.open("rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 def list_source_files(root: Path, suffixes: tuple[str, ...] | None = None) -> list[SourceFile]:

@@ -53,8 +53,8 @@ import numpy as np
 from him.data import open_dataset, read_recording
 from him.errors import InvalidInputError
 from him.evaluation.experiment import run_experiment
+from him.evaluation.experiment_config import ExperimentConfig
 from him.evaluation.report import write_report
-from him.evaluation.results import ExperimentConfig
 from him.recognition.features import trials_from_recording
 from him.recognition.recognizer import Recognizer
 from him.stream.replay import ReplaySource

@@ -69,7 +69,6 @@ from him.errors import InvalidInputError, SimulationError
 from him.recognition.recognizer import Recognizer
 from him.stream.lsl import LSLSource
 from him.stream.online import OnlineRecognizer
-from him.stream.replay import ReplaySource
 from him.stream.source import Chunk, Source
 from him.stream.vote import Decision
 from teleop.hands.description import HandDescription
@@ -78,6 +77,7 @@ from teleop.metrics import FIDELITY_THRESHOLD, TransferMetrics
 from teleop.session_args import SWITCH_MODES, check_session_args, has_display, motion_ids
 from teleop.session_control import HandController
 from teleop.session_decisions import DecisionRouter
+from teleop.session_progress import expected_stream_s, progress_bar, status_line
 from teleop.session_summary import RunState, SessionSummary, summarise
 from teleop.session_timing import StageTimer
 from teleop.session_truth import DemonstratorHand, TruthTracker, demonstrator_for
@@ -216,7 +216,7 @@ class TeleopSession:
         A session runs once (the hand, the scheduler and the recogniser keep their state).
 
         Args:
-            progress: show a progress bar over stream seconds (tqdm).
+            progress: show a progress bar over stream seconds (:func:`teleop.session_progress.progress_bar`).
 
         Returns:
             The :class:`~teleop.session_summary.SessionSummary`; its ``status`` says how the run ended.
@@ -225,14 +225,7 @@ class TeleopSession:
             InvalidInputError: the session has run before.
         """
         self._start_run()
-        bar = tqdm(
-            total=self._expected_s(),
-            unit="s",
-            desc="teleop",
-            disable=not progress,
-            mininterval=0.5,
-            bar_format="{l_bar}{bar}| {n:.1f}/{total_fmt} s stream [{elapsed}<{remaining}{postfix}]",
-        )
+        bar = progress_bar(expected_stream_s(self.source, self.duration_s), progress)
         status, error = "finished", None
         self.interrupted_by = None
         try:
@@ -286,14 +279,6 @@ class TeleopSession:
             self._frames.close()
         if self._viewer is not None:
             self._viewer.close()
-
-    def _expected_s(self) -> float | None:
-        if self.duration_s is not None:
-            return self.duration_s
-        src = self.source
-        if isinstance(src, ReplaySource) and not src.loop:
-            return src.span / src.fs
-        return None
 
     def _loop(self, bar: tqdm) -> str:
         src = self.source
@@ -394,9 +379,10 @@ class TeleopSession:
                 rec["stream_to_actuator_s"] = self._source_clock() - rec["t"]
         if self._frames is not None:
             truth = self.truth.label if self.truth.known else None
-            self._frames.tick(
-                t, q, self.router.executed, self.router.confidence, truth, self.timer, self._status()
+            status = status_line(
+                self.hand.description.name, self.control_hz, stalled, self.online.dropped_chunks
             )
+            self._frames.tick(t, q, self.router.executed, self.router.confidence, truth, self.timer, status)
         if self._viewer is not None and self.clock() - self._viewer_sync > 1 / 60:
             self._viewer.sync()
             self._viewer_sync = self.clock()
@@ -406,12 +392,3 @@ class TeleopSession:
         if self.state.t_first is None or wall <= 0:
             return 0.0
         return (self.router.t_ctrl - self.state.t_first) / wall
-
-    def _status(self) -> str:
-        c = self.controller.scheduler
-        parts = [self.hand.description.name, f"{self.control_hz:g} Hz"]
-        if c.stalled:
-            parts.append("STREAM STALLED")
-        if self.online.dropped_chunks:
-            parts.append(f"dropped {self.online.dropped_chunks}")
-        return " | ".join(parts)

@@ -22,8 +22,10 @@ from him.cli.recognition_args import (
 )
 from him.evaluation.adaptation import ADAPT_MODES, calibration_reps
 from him.evaluation.experiment import ExperimentConfig, run_experiment
-from him.evaluation.report import check_report_target, paper_accuracy, write_report
-from him.evaluation.results import DEFAULT_PROTOCOLS, PAPER_SPLITS, PROTOCOLS, SESSION_PAIRS, ExperimentResult
+from him.evaluation.experiment_config import DEFAULT_PROTOCOLS, PAPER_SPLITS, PROTOCOLS, SESSION_PAIRS
+from him.evaluation.report import check_report_target, write_report
+from him.evaluation.report_markdown import paper_accuracy
+from him.evaluation.results import ExperimentResult
 from him.recognition.features import MODALITIES
 
 __all__ = ["EXPERIMENT_DESCRIPTION", "EXPERIMENT_EPILOG", "cmd_experiment", "register_experiment"]

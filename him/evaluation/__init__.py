@@ -2,26 +2,27 @@
 window modes, results with confidence intervals, the report and its figures."""
 
 from him.evaluation.experiment import run_experiment
-from him.evaluation.export import result_json
-from him.evaluation.intervals import Interval, cluster_bootstrap_interval, wilson_interval
-from him.evaluation.protocols import Fold, protocol_folds, within_splits
-from him.evaluation.report import (
-    PAPER_ACCURACY,
-    PAPER_PROCESSING_S,
-    check_report_target,
-    format_accuracy,
-    paper_accuracy,
-    render_markdown,
-    write_report,
-)
-from him.evaluation.results import (
+from him.evaluation.experiment_config import (
     DEFAULT_PROTOCOLS,
     PAPER_SPLITS,
     PROTOCOLS,
     SESSION_PAIRS,
+    ExperimentConfig,
+)
+from him.evaluation.export import result_json
+from him.evaluation.intervals import Interval, cluster_bootstrap_interval, wilson_interval
+from him.evaluation.protocols import Fold, protocol_folds, within_splits
+from him.evaluation.report import check_report_target, write_report
+from him.evaluation.report_markdown import (
+    PAPER_ACCURACY,
+    PAPER_PROCESSING_S,
+    format_accuracy,
+    paper_accuracy,
+    render_markdown,
+)
+from him.evaluation.results import (
     AccuracyInterval,
     Decisions,
-    ExperimentConfig,
     ExperimentResult,
     FoldRecord,
     OrderResult,

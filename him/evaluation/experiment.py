@@ -76,6 +76,7 @@ from him.evaluation.results import (
     TrialTable,
 )
 from him.evaluation.windows import causal_vote, check_windows_fit, search_stride, search_windows
+from him.recognition.classifiers import classifier_for
 from him.recognition.features import (
     TrialData,
     emg_trial_features,
@@ -83,7 +84,6 @@ from him.recognition.features import (
     window_matrix,
 )
 from him.recognition.parallel import busy_seconds
-from him.recognition.recognizer import classifier_for
 from him.recognition.trials import read_trials
 
 __all__ = [

@@ -1,4 +1,4 @@
-"""The folds of each protocol (:data:`~him.evaluation.results.PROTOCOLS`), over trials.
+"""The folds of each protocol (:data:`~him.evaluation.experiment_config.PROTOCOLS`), over trials.
 
 * ``within`` — the paper's: for each subject, stratified k-fold cross-validation over that subject's
   trials (all its sessions; shuffled with ``random_state``; k = ``n_splits``, the paper's 5). Each fold
@@ -27,8 +27,8 @@ from sklearn.model_selection import StratifiedKFold
 
 from him.errors import InvalidInputError
 from him.evaluation.adaptation import calibration_folds, calibration_reps
+from him.evaluation.experiment_config import PAPER_SPLITS, ExperimentConfig
 from him.evaluation.records import TrialTable
-from him.evaluation.results import PAPER_SPLITS, ExperimentConfig
 
 __all__ = ["Fold", "check_grid_search", "check_tuning_folds", "protocol_folds", "within_splits"]
 

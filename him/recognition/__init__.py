@@ -2,6 +2,7 @@
 and model files."""
 
 from him.recognition.checks import EMG_LIMIT_UV, check_labels
+from him.recognition.classifiers import SVM_CLASSIFIERS, classifier_for
 from him.recognition.features import (
     MODALITIES,
     TRIAL_SOURCES,
@@ -24,7 +25,7 @@ from him.recognition.model_file import (
     load_model,
     save_model,
 )
-from him.recognition.recognizer import MODES, SVM_CLASSIFIERS, Recognizer, classifier_for
+from him.recognition.recognizer import MODES, Recognizer
 from him.recognition.thresholds import AUTO_EPS
 from him.recognition.trials import recording_unit, segment_recording
 

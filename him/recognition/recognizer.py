@@ -3,7 +3,7 @@
 :class:`Recognizer` is a scikit-learn classifier whose ``X`` is a sequence of
 :class:`~him.recognition.features.TrialData` and whose ``y`` holds motion ids. Inside is the
 :class:`~sklearn.pipeline.Pipeline` ``pipeline_`` = ``[("features", TrialFeatures), ("scale",
-StandardScaler), ("classifier", …)]``.
+StandardScaler), ("classifier", …)]``, the classifier by name from :mod:`him.recognition.classifiers`.
 
 Two modes:
 
@@ -47,13 +47,14 @@ from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
 from him._validation import check_finite, format_choices
-from him.classify.baselines import CLASSIFIER_NAMES, make_classifier
+from him.classify.baselines import CLASSIFIER_NAMES
 from him.classify.pairwise import ADAGClassifier, DAGClassifier
 from him.depth.features import KinectFeatureParams
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError, NotFittedYetError
 from him.motions import MOTION_NAMES
 from him.recognition.checks import check_emg_range, check_labels, check_number
+from him.recognition.classifiers import SVM_CLASSIFIERS, classifier_for
 from him.recognition.emg_columns import check_emg_features, emg_segment_vector, emg_window_matrix
 from him.recognition.features import (
     KinectFrame,
@@ -72,29 +73,6 @@ __all__ = ["MODES", "SVM_CLASSIFIERS", "Recognizer", "classifier_for"]
 
 MODES: tuple[str, ...] = ("trial", "window")
 """Valid ``mode`` names."""
-SVM_CLASSIFIERS: tuple[str, ...] = ("adag", "dag", "ovo", "ovr")
-"""Classifiers that take the RBF parameters ``C`` and ``gamma``."""
-
-
-def classifier_for(
-    name: str,
-    C: float = 1.0,
-    gamma: float | str = "scale",
-    order: npt.ArrayLike | None = None,
-    **params: Any,
-) -> BaseEstimator:
-    """A new classifier by name (:data:`~him.classify.CLASSIFIER_NAMES`); ``C``/``gamma`` reach the SVM
-    methods, ``order`` ADAG and DAG, ``params`` the factory. Raises InvalidInputError on unknown names."""
-    if name not in CLASSIFIER_NAMES:
-        raise InvalidInputError(
-            f"unknown classifier {name!r}; expected one of: {format_choices(CLASSIFIER_NAMES)}"
-        )
-    kw = dict(params)
-    if name in SVM_CLASSIFIERS:
-        kw.update(C=C, gamma=gamma)
-    if name in ("adag", "dag") and order is not None:
-        kw["order"] = order
-    return make_classifier(name, **kw)
 
 
 class Recognizer(ClassifierMixin, BaseEstimator):

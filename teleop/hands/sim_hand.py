@@ -1,7 +1,8 @@
 """A simulated hand built from a :class:`~teleop.hands.HandDescription`: ours or any user's MJCF.
 
 :class:`SimHand` loads the description's MJCF through ``mujoco.MjSpec`` (the file is only read),
-adds in memory what the description asks for, and compiles:
+checks the names the description gives and those it will add (:mod:`teleop.hands.mjcf_names`), adds
+in memory what the description asks for, and compiles:
 
 - a site ``teleop_<finger>_tip`` at ``body + offset`` for each fingertip named as a body;
 - a body ``teleop_palm`` fixed to ``palm_body`` at ``palm_pos`` / ``palm_quat`` when the model's palm
@@ -44,33 +45,16 @@ import numpy.typing as npt
 from him._validation import check_positive, format_choices
 from him.errors import DataFormatError, InvalidInputError
 from teleop.hands.description import HandDescription, resolve_hand
+from teleop.hands.mjcf_names import PALM_FRAME, PREFIX, VIEW_CAMERA, check_mjcf_names
 from teleop.sim.ik import FingertipIK
 from teleop.sim.physics import check_ctrl_ranges, limited_joints, step_checked
 from teleop.sim.validation import as_float_array
 
 __all__ = ["PREFIX", "VIEW_CAMERA", "SimHand"]
 
-PREFIX = "teleop_"
-"""Prefix of the names of everything :class:`SimHand` adds to a model."""
-VIEW_CAMERA = PREFIX + "view"
-"""Name of the camera added with ``video=True``."""
-_PALM_FRAME = PREFIX + "palm"
-
 _T = mujoco.mjtTrn
 _JOINT_TRN = (int(_T.mjTRN_JOINT), int(_T.mjTRN_JOINTINPARENT))
 _ONE_DOF = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
-
-
-def _names(items: Any) -> list[str]:
-    return [x.name for x in items if x.name]
-
-
-def _lacks(desc: HandDescription, key: str, kind: str, name: str, have: list[str]) -> DataFormatError:
-    listed = format_choices(have) if have else "(none)"
-    kinds = "bodies" if kind == "body" else f"{kind}s"
-    return DataFormatError(
-        f"{desc.source}: {key} = {name!r}: {desc.mjcf.name} has no {kind} {name!r}; its {kinds}: {listed}"
-    )
 
 
 def _is_position(m: mujoco.MjModel, a: int) -> bool:
@@ -94,7 +78,8 @@ class SimHand:
     Args:
         hand: a :class:`HandDescription`, a built-in name (``"human"``, ``"robot"``) or the path of a
             ``.toml`` description (:func:`teleop.hands.resolve_hand`).
-        video: add a camera :data:`VIEW_CAMERA`, a light and a backdrop for rendering.
+        video: add a camera :data:`~teleop.hands.mjcf_names.VIEW_CAMERA`, a light and a backdrop for
+            rendering.
         timestep: physics time step in seconds; ``None`` keeps the model's.
         wide_ctrl: ``"refuse"`` (default) or ``"clip"``: what to do with a position actuator whose
             control range reaches beyond its joint's range (module docstring).
@@ -120,7 +105,7 @@ class SimHand:
             ``ctrllimited``; ±inf for an unlimited tendon).
         actuator_joint: actuator name → the joint it drives, for the actuators on a joint.
         rest_q: (nq,) the rest posture.
-        camera: :data:`VIEW_CAMERA`, or ``None`` without ``video``.
+        camera: :data:`~teleop.hands.mjcf_names.VIEW_CAMERA`, or ``None`` without ``video``.
     """
 
     def __init__(
@@ -141,7 +126,7 @@ class SimHand:
             self.spec = spec = mujoco.MjSpec.from_file(str(desc.mjcf))
         except ValueError as e:
             raise DataFormatError(f"{desc.mjcf}: MuJoCo cannot load this MJCF file: {e}") from None
-        self._check_names(spec, video)
+        check_mjcf_names(desc, spec, video)
         self.palm_body, self.tip_sites = self._add_frames(spec)
         self.camera = self._add_view(spec) if video else None
         if ts is not None:
@@ -161,34 +146,6 @@ class SimHand:
         self.reset()
 
     # -- building ----------------------------------------------------------------------------------
-    def _check_names(self, spec: mujoco.MjSpec, video: bool) -> None:
-        desc = self.description
-        bodies, sites = _names(spec.bodies), _names(spec.sites)
-        if desc.palm_body not in bodies:
-            raise _lacks(desc, "[hand] palm_body", "body", desc.palm_body, bodies)
-        for t in desc.fingertips:
-            if t.site is not None and t.site not in sites:
-                raise _lacks(desc, f"[fingers] {t.finger}", "site", t.site, sites)
-            if t.body is not None and t.body not in bodies:
-                raise _lacks(desc, f"[fingers] {t.finger}.body", "body", t.body, bodies)
-        actuators = _names(spec.actuators)
-        for a in desc.actuators or ():
-            if a not in actuators:
-                raise _lacks(desc, "[hand] actuators", "actuator", a, actuators)
-        keys = _names(spec.keys)
-        if desc.rest_key is not None and desc.rest_key not in keys:
-            raise _lacks(desc, "[hand] rest_key", "keyframe", desc.rest_key, keys)
-        added = [f"{PREFIX}{t.finger}_tip" for t in desc.fingertips if t.body is not None]
-        added += [_PALM_FRAME] if desc.palm_pos is not None or desc.palm_quat is not None else []
-        added += [VIEW_CAMERA, PREFIX + "light", PREFIX + "backdrop"] if video else []
-        names = {*bodies, *sites, *_names(spec.cameras), *_names(spec.lights), *_names(spec.geoms)}
-        taken = [n for n in added if n in names]
-        if taken:
-            raise InvalidInputError(
-                f"{desc.mjcf.name} already has an element named {format_choices(taken)}, a name this class "
-                f"gives to what it adds (prefix {PREFIX!r})"
-            )
-
     def _add_frames(self, spec: mujoco.MjSpec) -> tuple[str, tuple[str, ...]]:
         desc = self.description
         tips = []
@@ -203,11 +160,11 @@ class SimHand:
         if desc.palm_pos is not None or desc.palm_quat is not None:
             spec.compiler.fusestatic = False
             spec.body(palm).add_body(
-                name=_PALM_FRAME,
+                name=PALM_FRAME,
                 pos=list(desc.palm_pos or (0.0, 0.0, 0.0)),
                 quat=list(desc.palm_quat or (1.0, 0.0, 0.0, 0.0)),
             )
-            palm = _PALM_FRAME
+            palm = PALM_FRAME
         return palm, tuple(tips)
 
     def _add_view(self, spec: mujoco.MjSpec) -> str:

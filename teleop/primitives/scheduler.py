@@ -10,7 +10,8 @@ targets once per control tick:
 * ``targets(t)`` → :class:`SchedulerOutput`: (5, 3) palm-frame fingertip targets in metres, thumb
   first, the fingers to track, the motion, its phase and the scheduler's state.
 
-Times must be finite and non-decreasing across all four calls.
+Times must be finite and non-decreasing across all four calls. The constructor's arguments are checked
+by :mod:`teleop.primitives.scheduler_args`.
 
 Behaviour:
 
@@ -73,6 +74,7 @@ from him.motions import REST_LABEL
 from teleop.primitives.base import Primitive
 from teleop.primitives.limiter import RateLimiter, peak_rates
 from teleop.primitives.nodes import BlendNode, Node, PoseNode, RunNode
+from teleop.primitives.scheduler_args import check_nonneg_seconds, check_primitives, check_repeat, check_rest
 
 __all__ = ["MAX_ACCEL", "MAX_BLEND_DEPTH", "MAX_SPEED", "PrimitiveScheduler", "SchedulerOutput", "peak_rates"]
 
@@ -103,45 +105,6 @@ class SchedulerOutput(NamedTuple):
     motion: int
     phase: float
     state: str
-
-
-def _check_primitives(primitives: Mapping[int, Primitive] | Iterable[Primitive]) -> dict[int, Primitive]:
-    items = primitives.items() if isinstance(primitives, Mapping) else None
-    if items is None:
-        if isinstance(primitives, (str, bytes, Primitive)) or not isinstance(primitives, Iterable):
-            raise InvalidInputError(
-                "primitives must be a mapping motion id → Primitive or an iterable of Primitive, "
-                f"got {type(primitives).__name__}"
-            )
-        items = [(p.motion.id if isinstance(p, Primitive) else i, p) for i, p in enumerate(primitives)]
-    out: dict[int, Primitive] = {}
-    for key, p in items:
-        if not isinstance(p, Primitive):
-            raise InvalidInputError(f"primitives[{key!r}] must be a Primitive, got {type(p).__name__}")
-        if isinstance(key, (bool, np.bool_)) or not isinstance(key, (numbers.Integral, np.integer)):
-            raise InvalidInputError(f"primitive keys must be motion ids (int), got {key!r}")
-        k = operator.index(key)
-        if k != p.motion.id:
-            raise InvalidInputError(
-                f"primitives[{k}] performs motion {p.motion.id} ({p.name}); "
-                "key each primitive by its motion id"
-            )
-        if k in out:
-            raise InvalidInputError(f"two primitives for motion {k} ({p.name}); give one per motion")
-        out[k] = p
-    if not out:
-        raise InvalidInputError("primitives is empty; give at least one, e.g. make_primitives(hand)")
-    return dict(sorted(out.items()))
-
-
-def _nonneg(value: object, name: str) -> float:
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"{name} must be a number ≥ 0 (seconds), got {value!r}") from None
-    if not np.isfinite(v) or v < 0:
-        raise InvalidInputError(f"{name} must be finite and ≥ 0 (seconds), got {value!r}")
-    return v
 
 
 class PrimitiveScheduler:
@@ -181,26 +144,15 @@ class PrimitiveScheduler:
         max_accel: float = MAX_ACCEL,
         repeat: bool = False,
     ) -> None:
-        self.primitives = _check_primitives(primitives)
+        self.primitives = check_primitives(primitives)
         self.labels: tuple[int, ...] = tuple(self.primitives)
-        try:
-            r = np.array(rest, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"rest must be (5, 3) numbers (metres), got {rest!r}") from None
-        if r.shape != (5, 3) or not np.all(np.isfinite(r)):
-            got = f"shape {r.shape}" if r.shape != (5, 3) else "non-finite values"
-            raise InvalidInputError(
-                f"rest must be (5, 3) finite palm-frame positions in metres (thumb first), got {got}"
-            )
-        self.rest = r
+        self.rest = check_rest(rest)
         self.blend_s = check_positive(blend_s, "blend_s")
         self.stall_s = None if stall_s is None else check_positive(stall_s, "stall_s")
-        self.stall_hold_s = _nonneg(stall_hold_s, "stall_hold_s")
+        self.stall_hold_s = check_nonneg_seconds(stall_hold_s, "stall_hold_s")
         self.max_speed = check_positive(max_speed, "max_speed")
         self.max_accel = check_positive(max_accel, "max_accel")
-        if not isinstance(repeat, (bool, np.bool_)):
-            raise InvalidInputError(f"repeat must be True or False, got {repeat!r}")
-        self.repeat = bool(repeat)
+        self.repeat = check_repeat(repeat)
         rates = {p.name: peak_rates(p, 1e-3) for p in self.primitives.values()}
         beyond = [
             f"{n} ({v:.3g} m/s, {a:.3g} m/s²)"

@@ -157,13 +157,13 @@ def test_a_test_session_with_too_few_repetitions_is_refused(shifted) -> None:
 
 
 def test_the_report_title_states_the_adaptation_and_the_calibration_trials():
-    from him.evaluation.report import _protocol_title
+    from him.evaluation.report_markdown import protocol_title
     from him.evaluation.results import ExperimentConfig
 
-    plain = _protocol_title("cross-session", ExperimentConfig(protocols=("cross-session",)))
+    plain = protocol_title("cross-session", ExperimentConfig(protocols=("cross-session",)))
     assert "adaptation" not in plain
     cfg = ExperimentConfig(protocols=("cross-session",), adapt="recalibrate")
-    title = _protocol_title("cross-session", cfg)
+    title = protocol_title("cross-session", cfg)
     assert "adaptation recalibrate" in title and "first 1 repetition(s)" in title and "not tested" in title
     cfg = ExperimentConfig(protocols=("cross-session",), adapt="rescale")
-    assert "unlabelled windows)" in _protocol_title("cross-session", cfg)
+    assert "unlabelled windows)" in protocol_title("cross-session", cfg)

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
 from him.depth import _segment_fast as _fast
 
@@ -22,14 +21,17 @@ def hand_distance(hand: np.ndarray) -> np.ndarray:
     """(H, W) float32 Euclidean distance of each hand pixel to the nearest pixel that is not hand (pixels
     outside the frame count as not-hand), correctly rounded; 0 off the hand.
 
-    The distance is the square root of an exact integer squared distance (scipy's exact transform, in
-    float64, then rounded to float32: for square roots the double rounding is harmless), so it is the
-    compiled path's distance bit for bit. ``cv2.distanceTransform(DIST_L2, DIST_MASK_PRECISE)`` is not
-    used: its float32 results differ in the last bit from the correctly rounded ones, and from run to
-    run with the addresses of its buffers.
+    ``cv2.distanceTransform(DIST_L2, DIST_MASK_PRECISE)`` is exact in the squared distance (Felzenszwalb
+    and Huttenlocher's algorithm), but its float32 square roots differ in the last bit from the correctly
+    rounded ones, and from run to run with the addresses of its buffers. So the integer squared distance
+    is recovered from it (one ulp of a distance below 2¹² px moves its square by far less than ½) and its
+    square root taken again in float64, then rounded to float32 (for square roots the double rounding is
+    harmless): the compiled path's distance, bit for bit.
     """
-    d = ndimage.distance_transform_edt(np.pad(hand, 1))
-    return d[1:-1, 1:-1].astype(np.float32)
+    d = cv2.distanceTransform(np.pad(hand.view(np.uint8), 1), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    d2 = d[1:-1, 1:-1].astype(np.float64)
+    d2 *= d2
+    return np.sqrt(np.rint(d2, out=d2), out=d2).astype(np.float32)
 
 
 def _hill_climb(dist: np.ndarray, start: tuple[int, int], step: int = 2) -> tuple[int, int]:

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from him.data.hdf5 import RecordingInfo, read_recording, read_recording_info
+from him.data.hdf5_probe import probe_all
 from him.data.manifest import (
     DATASET_FORMAT_NAME,
     DATASET_FORMAT_VERSION,
@@ -41,6 +42,7 @@ __all__ = [
     "DATASET_FORMAT_NAME",
     "DATASET_FORMAT_VERSION",
     "MANIFEST_NAME",
+    "PROBE_AHEAD",
     "Dataset",
     "Manifest",
     "ManifestEntry",
@@ -51,6 +53,10 @@ __all__ = [
     "recording_filename",
     "write_manifest",
 ]
+
+
+PROBE_AHEAD = 16
+"""Files a read of a data set's file judges ahead in the same child process (:func:`probe_all`)."""
 
 
 def recording_filename(subject_id: int, session: int = 1) -> str:
@@ -147,9 +153,20 @@ class Dataset:
             raise InvalidInputError(f"recording index must be an integer in [0, {len(self)}), got {i!r}")
         e = self.manifest.files[i]
         p = _checked_path(self.root, e)
+        probe_all([p, *self._checked_paths(i + 1, i + PROBE_AHEAD)])
         rec = read_recording(p, load_frames=load_frames)
         _check_figures(p, e, rec)
         return rec
+
+    def _checked_paths(self, start: int, stop: int) -> list[Path]:
+        """The files ``start … stop − 1`` (within the data set) that pass :meth:`read`'s path checks."""
+        out = []
+        for e in self.manifest.files[start:stop]:
+            try:
+                out.append(_checked_path(self.root, e))
+            except DataFormatError:  # refused when it is read
+                pass
+        return out
 
     def __getitem__(self, i: int) -> Recording:
         return self.read(i)

@@ -8,7 +8,8 @@ The layout is described in :mod:`him.data.hdf5`, which writes it. Every failure 
   external raw storage, a virtual dataset, or a filter the writer does not use is refused, naming the
   object, before any attribute or data is read (:func:`~him.data.hdf5_scan.structure_problems`);
 * ends in bounded time on a corrupted file: its metadata are first read by a child process with a
-  timeout (:mod:`him.data.hdf5_probe`; about 0.3 s per file not written by this process), since
+  timeout (:mod:`him.data.hdf5_probe`; about 0.3 s per file not written by this process, or per
+  16 files of a data set, which are judged together), since
   some corruptions make the HDF5 library loop for ever or crash;
 * fails fast: every dataset's dtype and shape and every attribute are checked before bulk arrays are
   read.

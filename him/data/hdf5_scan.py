@@ -151,15 +151,18 @@ def touch_metadata(f: h5py.File) -> None:
 
 
 def main(argv: list[str]) -> int:
-    """``python hdf5_scan.py FILE``: open FILE read-only and :func:`touch_metadata`; exit status 0."""
-    if len(argv) != 2:
-        print("usage: hdf5_scan.py FILE", file=sys.stderr)
+    """``python hdf5_scan.py FILE...``: open each FILE read-only and :func:`touch_metadata`, printing a
+    line ``done`` (flushed) after each; exit status 0."""
+    if len(argv) < 2:
+        print("usage: hdf5_scan.py FILE...", file=sys.stderr)
         return 2
-    try:
-        with h5py.File(argv[1], "r") as f:
-            touch_metadata(f)
-    except Exception:  # a file HDF5 cannot open is refused fast in-process too
-        pass
+    for name in argv[1:]:
+        try:
+            with h5py.File(name, "r") as f:
+                touch_metadata(f)
+        except Exception:  # a file HDF5 cannot open is refused fast in-process too
+            pass
+        print("done", flush=True)
     return 0
 
 

@@ -38,7 +38,7 @@ from him.classify.graphs import (
 from him.classify.rbf_ovo import ovo_decision
 from him.errors import InvalidInputError
 
-__all__ = ["ADAGClassifier", "DAGClassifier", "resolve_order"]
+__all__ = ["ADAGClassifier", "DAGClassifier", "python_label", "resolve_order"]
 
 PairParams = Mapping[tuple[Any, Any], tuple[float, float | str]]
 
@@ -66,7 +66,7 @@ def resolve_order(order: npt.ArrayLike | None, classes: np.ndarray) -> np.ndarra
     return idx.astype(np.intp)
 
 
-def _py(label: Any) -> Any:
+def python_label(label: Any) -> Any:
     """A numpy scalar label as the Python value that dict keys written by hand use."""
     return label.item() if isinstance(label, np.generic) else label
 
@@ -164,7 +164,7 @@ class _PairwiseGraphClassifier(ClassifierMixin, BaseEstimator):
         given = dict(self.pair_params)
         out, missing = [], []
         for a, b in pair_list(classes.size):
-            ca, cb = _py(classes[a]), _py(classes[b])
+            ca, cb = python_label(classes[a]), python_label(classes[b])
             key = (ca, cb) if (ca, cb) in given else (cb, ca)
             if key not in given:
                 missing.append((ca, cb))

@@ -43,7 +43,7 @@ from sklearn.svm import SVC
 from sklearn.utils.multiclass import check_classification_targets
 
 from him.classify.graphs import pair_list
-from him.classify.pairwise import ADAGClassifier, _py
+from him.classify.pairwise import ADAGClassifier, python_label
 from him.errors import InvalidInputError
 
 __all__ = [
@@ -108,7 +108,7 @@ def _check_folds(y: np.ndarray, n_splits: int, groups: np.ndarray | None = None)
         pairs = np.unique(np.column_stack([np.unique(y, return_inverse=True)[1], groups]), axis=0)
         counts = np.bincount(pairs[:, 0], minlength=classes.size)
     if counts.min() < n_splits:
-        worst = _py(classes[np.argmin(counts)])
+        worst = python_label(classes[np.argmin(counts)])
         what = "groups holding each class" if groups is not None else "samples per class"
         raise InvalidInputError(
             f"{n_splits}-fold stratified cross-validation needs at least {n_splits} {what}; "
@@ -286,7 +286,7 @@ def grid_search_per_pair(
     g = _check_groups(groups, y.shape[0])
     _check_folds(y, n_splits, g)
     classes = np.unique(y)
-    keys = [(_py(classes[a]), _py(classes[b])) for a, b in pair_list(classes.size)]
+    keys = [(python_label(classes[a]), python_label(classes[b])) for a, b in pair_list(classes.size)]
     masks = [(y == a) | (y == b) for a, b in keys]
     kwargs = dict(
         estimator=SVC(kernel="rbf"),

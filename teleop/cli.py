@@ -8,6 +8,7 @@ import math
 import sys
 from pathlib import Path
 
+from him._validation import format_choices
 from him.cli.argtypes import integer
 from teleop.cli_signals import exit_code, how_stopped, sigterm_as_interrupt
 from teleop.generate.protocol import FRAME_MODES, PRESETS, get_preset
@@ -52,7 +53,7 @@ def _export_format(text: str) -> str:
 
     if text not in EXPORT_FORMATS:
         raise argparse.ArgumentTypeError(
-            f"unknown export format {text!r}; expected one of: {', '.join(EXPORT_FORMATS)}"
+            f"unknown export format {text!r}; expected one of: {format_choices(EXPORT_FORMATS)}"
         )
     return text
 

@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from him._validation import format_choices
 from him.cli.argtypes import integer
 from him.errors import InvalidInputError
 from him.motions import get_motion
@@ -143,7 +144,7 @@ def run_evaluation(
     for env_id in env_ids:
         if env_id not in ENV_CHOICES[1:]:
             raise InvalidInputError(
-                f"unknown environment {env_id!r}; expected one of: {', '.join(ENV_CHOICES[1:])}"
+                f"unknown environment {env_id!r}; expected one of: {format_choices(ENV_CHOICES[1:])}"
             )
     rows: list[EvaluationRow] = []
     for env_id in env_ids:

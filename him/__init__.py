@@ -10,15 +10,16 @@ from him.errors import (
     HimError,
     InvalidInputError,
     ModelCompatibilityError,
-    NotFittedYetError,
     SimulationError,
 )
 from him.joints import CANONICAL_JOINTS, JOINT_RANGES, PALM_SITE, TIP_SITES
 from him.motions import FINGERS, MOTION_NAMES, MOTIONS, REST_LABEL, Motion, get_motion
 
-# The estimators, the recogniser and the experiment load scikit-learn, skops and matplotlib: they are
+# The estimators, the recogniser, the experiment and NotFittedYetError load scikit-learn, skops and
+# matplotlib: they are
 # imported when first used (PEP 562), so that `import him` (and the `him` command) starts quickly.
 _LAZY: dict[str, str] = {
+    "NotFittedYetError": "him.errors",
     "CLASSIFIER_NAMES": "him.classify",
     "ADAGClassifier": "him.classify",
     "DAGClassifier": "him.classify",

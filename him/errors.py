@@ -3,18 +3,22 @@
 Every error the package raises on purpose derives from :class:`HimError`, so callers can catch the
 package's own failures with one clause. Errors about a *value* the caller passed also derive from
 :class:`ValueError`, so code written against the standard library keeps working.
+
+:class:`NotFittedYetError` is made when first asked for (PEP 562): it derives from scikit-learn's
+``NotFittedError``, and importing scikit-learn takes about two seconds, which neither ``import him`` nor
+the ``him`` command should wait for.
 """
 
 from __future__ import annotations
 
-from sklearn.exceptions import NotFittedError
+import functools
 
 __all__ = [
     "DataFormatError",
     "HimError",
     "InvalidInputError",
     "ModelCompatibilityError",
-    "NotFittedYetError",
+    "NotFittedYetError",  # noqa: F822 (made on first access, by __getattr__)
     "SimulationError",
 ]
 
@@ -35,12 +39,29 @@ class ModelCompatibilityError(HimError, ValueError):
     """A saved model was written by an incompatible version, or is not a model at all."""
 
 
-class NotFittedYetError(HimError, NotFittedError, RuntimeError):
-    """A method that needs a fitted model was called before ``fit``.
+@functools.cache
+def _not_fitted_yet_error() -> type[HimError]:
+    from sklearn.exceptions import NotFittedError
 
-    It is also scikit-learn's :class:`~sklearn.exceptions.NotFittedError` (itself a ``ValueError`` and
-    an ``AttributeError``), so scikit-learn's estimator checks and code that catches either keep working.
-    """
+    class NotFittedYetError(HimError, NotFittedError, RuntimeError):
+        """A method that needs a fitted model was called before ``fit``.
+
+        It is also scikit-learn's :class:`~sklearn.exceptions.NotFittedError` (itself a ``ValueError``
+        and an ``AttributeError``), so scikit-learn's estimator checks and code that catches either keep
+        working.
+        """
+
+    NotFittedYetError.__module__ = __name__
+    NotFittedYetError.__qualname__ = "NotFittedYetError"
+    return NotFittedYetError
+
+
+def __getattr__(name: str) -> object:
+    if name == "NotFittedYetError":
+        cls = _not_fitted_yet_error()
+        globals()[name] = cls
+        return cls
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 class SimulationError(HimError, RuntimeError):

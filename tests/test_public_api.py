@@ -41,3 +41,23 @@ def test_him_does_not_import_the_simulator():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", f"him imported {out.stdout.strip()}"
+
+
+def test_import_him_does_not_load_scikit_learn():
+    """`import him` (and so the start of the `him` command) stays quick: scikit-learn waits for its use."""
+    code = "import sys, him, him.errors, him.cli.app\nprint('sklearn' in sys.modules)\n"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_not_fitted_yet_error_is_one_class_and_scikit_learns():
+    from sklearn.exceptions import NotFittedError
+
+    import him.errors
+
+    cls = him.errors.NotFittedYetError
+    assert cls is him.NotFittedYetError and cls is him.errors.NotFittedYetError
+    assert issubclass(cls, NotFittedError) and issubclass(cls, him.HimError) and issubclass(cls, RuntimeError)
+    assert (cls.__module__, cls.__qualname__) == ("him.errors", "NotFittedYetError")
+    with pytest.raises(AttributeError, match="has no attribute 'NoSuchError'"):
+        _ = him.errors.NoSuchError

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from him.data.hdf5 import RecordingInfo, read_recording, read_recording_info
-from him.data.hdf5_probe import probe_all
+from him.data.hdf5_probe import judged, probe_all
 from him.data.manifest import (
     DATASET_FORMAT_NAME,
     DATASET_FORMAT_VERSION,
@@ -153,7 +153,8 @@ class Dataset:
             raise InvalidInputError(f"recording index must be an integer in [0, {len(self)}), got {i!r}")
         e = self.manifest.files[i]
         p = _checked_path(self.root, e)
-        probe_all([p, *self._checked_paths(i + 1, i + PROBE_AHEAD)])
+        if not judged(p):  # then its next files are most likely not judged either
+            probe_all([p, *self._checked_paths(i + 1, i + PROBE_AHEAD)])
         rec = read_recording(p, load_frames=load_frames)
         _check_figures(p, e, rec)
         return rec

@@ -38,7 +38,7 @@ from typing import IO
 from him.data import hdf5_scan
 from him.errors import DataFormatError
 
-__all__ = ["PROBE_TIMEOUT_S", "probe", "probe_all", "trust"]
+__all__ = ["PROBE_TIMEOUT_S", "judged", "probe", "probe_all", "trust"]
 
 log = logging.getLogger(__name__)
 
@@ -152,6 +152,14 @@ def _signal_name(number: int) -> str:
         return signal.Signals(number).name
     except ValueError:
         return f"signal {number}"
+
+
+def judged(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path``, as it is now on disk, has a cached verdict (or was written by this process)."""
+    try:
+        return _identity(Path(path)) in _verdicts
+    except OSError:
+        return False
 
 
 def probe_all(paths: Iterable[str | os.PathLike[str]], *, timeout_s: float | None = None) -> None:

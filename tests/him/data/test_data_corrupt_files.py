@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 
 import h5py
-import numpy as np
 import pytest
+from corrupt_fixtures import PROBE_S, corrupt, crashing, global_heap, looping
 from data_fixtures import make_recording
 
 import him.data.hdf5_probe as probe_mod
@@ -23,29 +23,7 @@ from him.data import (
 )
 from him.errors import DataFormatError, InvalidInputError
 
-PROBE_S = 3.0  # the probe's wait in these tests (valid files take well under a second)
-
-
-@pytest.fixture(autouse=True)
-def short_probe(monkeypatch):
-    monkeypatch.setattr(probe_mod, "PROBE_TIMEOUT_S", PROBE_S)
-
-
-@pytest.fixture(scope="module")
-def valid_bytes(tmp_path_factory) -> bytes:
-    path = write_recording(tmp_path_factory.mktemp("valid") / "subject_00.h5", make_recording(subject_id=0))
-    return path.read_bytes()
-
-
-def _global_heap(data: bytes) -> int:
-    """Offset of the first global heap collection (where variable-length strings live)."""
-    return data.index(b"GCOL")
-
-
-def _corrupt(data: bytes, offset: int, n: int = 4096) -> bytes:
-    out = bytearray(data)
-    out[offset : offset + n] = bytes(len(out[offset : offset + n]))
-    return bytes(out)
+pytestmark = pytest.mark.usefixtures("short_probe")
 
 
 def _write(path: Path, data: bytes) -> Path:
@@ -68,8 +46,8 @@ OFFSETS = [
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize(("name", "delta"), OFFSETS, ids=[o[0] for o in OFFSETS])
 def test_zeroed_block_gives_an_error_in_bounded_time(tmp_path, valid_bytes, name, delta):
-    offset = _global_heap(valid_bytes) + delta
-    path = _write(tmp_path / "subject_00.h5", _corrupt(valid_bytes, offset))
+    offset = global_heap(valid_bytes) + delta
+    path = _write(tmp_path / "subject_00.h5", corrupt(valid_bytes, offset))
     t0 = time.perf_counter()
     assert is_recording_file(path) in (True, False)
     with pytest.raises(DataFormatError, match=r"subject_00\.h5: "):
@@ -79,7 +57,7 @@ def test_zeroed_block_gives_an_error_in_bounded_time(tmp_path, valid_bytes, name
 
 @pytest.mark.timeout(60)
 def test_looping_heap_is_reported_as_corrupt(tmp_path, valid_bytes):
-    path = _write(tmp_path / "subject_00.h5", _corrupt(valid_bytes, _global_heap(valid_bytes) + 64))
+    path = _write(tmp_path / "subject_00.h5", looping(valid_bytes))
     assert not is_recording_file(path)
     with pytest.raises(DataFormatError, match=rf"did not finish within {PROBE_S:g} s .* the file is corrupt"):
         read_recording(path)
@@ -88,11 +66,7 @@ def test_looping_heap_is_reported_as_corrupt(tmp_path, valid_bytes):
 @pytest.mark.timeout(60)
 def test_a_crash_of_the_hdf5_library_is_reported_not_suffered(tmp_path, valid_bytes):
     """Bit flips in the root's object header that make HDF5 dereference garbage (SIGSEGV)."""
-    data = bytearray(valid_bytes)
-    rng = np.random.default_rng(1078)
-    for j in range(4):
-        data[1078 + j] ^= 1 << int(rng.integers(8))
-    path = _write(tmp_path / "subject_00.h5", bytes(data))
+    path = _write(tmp_path / "subject_00.h5", crashing(valid_bytes))
     with pytest.raises(DataFormatError, match=r"subject_00\.h5: .*(crashes the HDF5 library|corrupt)"):
         read_recording(path)
     assert not is_recording_file(path)
@@ -100,7 +74,7 @@ def test_a_crash_of_the_hdf5_library_is_reported_not_suffered(tmp_path, valid_by
 
 def test_is_recording_file_never_raises_on_broken_metadata(tmp_path, valid_bytes):
     """Zeroes just after the superblock made h5py raise KeyError out of is_recording_file."""
-    path = _write(tmp_path / "subject_00.h5", _corrupt(valid_bytes, 512))
+    path = _write(tmp_path / "subject_00.h5", corrupt(valid_bytes, 512))
     assert is_recording_file(path) is False
 
 
@@ -124,7 +98,7 @@ def test_probe_verdicts_are_cached_and_written_files_trusted(tmp_path, valid_byt
 def test_overwrite_into_a_folder_with_a_looping_file_refuses_fast(tmp_path, valid_bytes):
     out = tmp_path / "ds"
     out.mkdir()
-    bad = _write(out / recording_filename(0), _corrupt(valid_bytes, _global_heap(valid_bytes) + 64))
+    bad = _write(out / recording_filename(0), looping(valid_bytes))
     t0 = time.perf_counter()
     with pytest.raises(
         InvalidInputError, match=r"subject_00\.h5 is not a him recording .*even with --overwrite"

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import pytest
+from corrupt_fixtures import PROBE_S, crashing, looping
 from data_fixtures import make_recording
 
 import him.data.hdf5_probe as probe_mod
@@ -19,12 +19,7 @@ from him.data import (
 )
 from him.errors import DataFormatError
 
-PROBE_S = 3.0  # the probe's wait in these tests (valid files take well under a second)
-
-
-@pytest.fixture(autouse=True)
-def short_probe(monkeypatch):
-    monkeypatch.setattr(probe_mod, "PROBE_TIMEOUT_S", PROBE_S)
+pytestmark = pytest.mark.usefixtures("short_probe")
 
 
 @pytest.fixture
@@ -38,31 +33,10 @@ def children(monkeypatch) -> list[list[str]]:
     return calls
 
 
-@pytest.fixture(scope="module")
-def valid_bytes(tmp_path_factory) -> bytes:
-    path = write_recording(tmp_path_factory.mktemp("valid") / "subject_00.h5", make_recording(subject_id=0))
-    return path.read_bytes()
-
-
-def _looping(data: bytes) -> bytes:
-    """Zeroes inside the global heap collection: HDF5 then loops for ever in its parser."""
-    out, at = bytearray(data), data.index(b"GCOL") + 64
-    out[at : at + 4096] = bytes(4096)
-    return bytes(out)
-
-
-def _crashing(data: bytes) -> bytes:
-    """Bit flips in the root's object header that make HDF5 dereference garbage (SIGSEGV)."""
-    out, rng = bytearray(data), np.random.default_rng(1078)
-    for j in range(4):
-        out[1078 + j] ^= 1 << int(rng.integers(8))
-    return bytes(out)
-
-
 @pytest.mark.timeout(60)
 def test_one_child_judges_many_files_and_goes_on_after_a_bad_one(tmp_path, valid_bytes, children):
     names = ["a.h5", "loops.h5", "b.h5", "crashes.h5", "c.h5", "d.h5"]
-    content = {"loops.h5": _looping(valid_bytes), "crashes.h5": _crashing(valid_bytes)}
+    content = {"loops.h5": looping(valid_bytes), "crashes.h5": crashing(valid_bytes)}
     paths = []
     for name in names:
         paths.append(tmp_path / name)
@@ -94,5 +68,7 @@ def test_a_data_set_costs_one_child_for_its_files(tmp_path, valid_bytes, childre
         path.write_bytes(path.read_bytes())  # as if written by another process: not trusted any more
     write_manifest(ds_dir, entries, preset="tiny", seed=0, generator_version="test")
     ds = open_dataset(ds_dir)
+    assert not any(probe_mod.judged(p) for p in ds.paths)
     assert [r.subject_id for r in ds.recordings(load_frames=False)] == [0, 1, 2]
+    assert all(probe_mod.judged(p) for p in ds.paths)
     assert children == [[recording_filename(s) for s in range(3)]]

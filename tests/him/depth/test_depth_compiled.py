@@ -7,6 +7,7 @@ import importlib.util
 import cv2
 import numpy as np
 import pytest
+from mask_fixtures import blobs
 from scipy import ndimage
 
 from him.depth import _segment_fast, curvature, disc_sums
@@ -17,17 +18,6 @@ from him.depth.kinect_v1 import KinectV1Params
 from him.depth.noise import KinectDepthSimulator
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba is not installed")
-
-
-def _blobs(rng: np.random.Generator, shape: tuple[int, int], n: int = 4) -> np.ndarray:
-    m = np.zeros(shape, np.uint8)
-    h, w = shape
-    for _ in range(n):
-        centre = (int(rng.integers(0, w)), int(rng.integers(0, h)))
-        axes = (int(rng.integers(2, max(3, w // 3))), int(rng.integers(2, max(3, h // 3))))
-        cv2.ellipse(m, centre, axes, float(rng.uniform(0, 180)), 0, 360, 1, -1)
-    m[rng.random(shape) < 0.01] ^= 1
-    return m
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +48,7 @@ def test_order_statistics_and_largest_component_match_numpy_and_opencv(k) -> Non
         )
     assert _segment_fast.median_depth(z, sel) == float(np.median(z[sel & (z > 0)]))
     for seed in range(20):
-        m = _blobs(np.random.default_rng(seed), (60, 90), 6)
+        m = blobs(np.random.default_rng(seed), (60, 90), 6)
         if seed % 4 == 0:  # two components of the same area: the first in raster order wins
             m[:] = 0
             m[5:15, 60:70] = m[30:40, 5:15] = 1
@@ -74,7 +64,7 @@ def test_gaussian_density_matches_opencv(k, width: int) -> None:
     if not lanes:
         pytest.skip("OpenCV's Gaussian is not reproduced on this platform")
     rng = np.random.default_rng(width)
-    m = _blobs(rng, (31, width))
+    m = blobs(rng, (31, width))
     for sigma in (0.9, 3.3, 16.6):
         ref = cv2.GaussianBlur(m.astype(np.float32), (0, 0), sigma, borderType=cv2.BORDER_CONSTANT)
         box = (0, m.shape[0] - 1, 0, width - 1)
@@ -85,7 +75,7 @@ def test_hand_only_density_is_the_full_density_on_the_hand(k) -> None:
     lanes = _segment_fast._density_lanes(120)
     if not lanes:
         pytest.skip("OpenCV's Gaussian is not reproduced on this platform")
-    m = _blobs(np.random.default_rng(6), (90, 120), 5)
+    m = blobs(np.random.default_rng(6), (90, 120), 5)
     x, y, bw, bh = cv2.boundingRect(m)
     box = (y, y + bh - 1, x, x + bw - 1)
     full = _segment_fast._density(k, m, 7.3, 120 - 120 % lanes, box)
@@ -105,7 +95,7 @@ def test_ring_counts_match_opencv_dilations(k) -> None:
     rng = np.random.default_rng(8)
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
     for i in range(8):
-        hand = _blobs(rng, (45, 60), 2) > 0
+        hand = blobs(rng, (45, 60), 2) > 0
         if i % 2:
             hand[:, :4] = True  # the mask meets the frame's edge
         z = np.where(rng.random(hand.shape) < 0.1, 0, rng.uniform(0.5, 0.8, hand.shape)).astype(np.float32)
@@ -123,7 +113,7 @@ def test_contour_disc_fractions_compiled_equal_numpy(monkeypatch: pytest.MonkeyP
 
     rng = np.random.default_rng(7)
     for i in range(6):
-        m = _blobs(rng, (70, 90), 4) > 0
+        m = blobs(rng, (70, 90), 4) > 0
         m[:, : 3 * i] = True  # some masks leave the frame
         contour = hand_contour(m)
         radii = np.sort(rng.uniform(0.6, 20.0, 15))
@@ -136,7 +126,7 @@ def test_contour_disc_fractions_compiled_equal_numpy(monkeypatch: pytest.MonkeyP
 def test_palm_climb_reads_the_exact_distance_transform(k) -> None:
     rng = np.random.default_rng(4)
     for _ in range(10):
-        m = _blobs(rng, (50, 70), 3)
+        m = blobs(rng, (50, 70), 3)
         exact = np.sqrt(np.rint(ndimage.distance_transform_edt(np.pad(m, 1)) ** 2))[1:-1, 1:-1]
         dist = np.empty(m.shape, np.float32)
         box = np.array((0, m.shape[0] - 1, 0, m.shape[1] - 1), np.int64)
@@ -155,7 +145,7 @@ def test_palm_climb_reads_the_exact_distance_transform(k) -> None:
 @pytest.mark.parametrize("n_radii", [3, 15, 20])
 def test_disc_sums_compiled_equal_numpy(n_radii: int) -> None:
     rng = np.random.default_rng(n_radii)
-    m = np.pad(_blobs(rng, (90, 110), 5), 30)
+    m = np.pad(blobs(rng, (90, 110), 5), 30)
     ys, xs = np.nonzero(cv2.morphologyEx(m, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)))
     radii = np.sort(rng.uniform(0.6, 28.0, n_radii))
     fast = disc_sums.disc_sums(m, ys, xs, radii)

@@ -16,14 +16,6 @@ from him.depth.features import hand_contour
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba is not installed")
 
 
-@pytest.fixture
-def kernels(monkeypatch: pytest.MonkeyPatch):
-    monkeypatch.setenv("HIM_DEPTH_BACKEND", "auto")
-    k = curvature.feature_kernels()
-    assert k is not None
-    return k
-
-
 def _mask(rng: np.random.Generator, shape: tuple[int, int], edge: int) -> np.ndarray:
     m = np.zeros(shape, np.uint8)
     h, w = shape

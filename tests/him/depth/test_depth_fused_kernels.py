@@ -14,14 +14,6 @@ from him.depth.features import _distance
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("numba") is None, reason="numba is not installed")
 
 
-@pytest.fixture
-def kernels(monkeypatch: pytest.MonkeyPatch):
-    monkeypatch.setenv("HIM_DEPTH_BACKEND", "auto")
-    k = curvature.feature_kernels()
-    assert k is not None
-    return k
-
-
 def test_fraction_histogram_matches_numpy(kernels, monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(3)
     f = rng.random((5, 400))

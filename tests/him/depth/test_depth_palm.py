@@ -2,23 +2,12 @@
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
+from mask_fixtures import blobs
 
 from him.depth import palm
 from him.depth._segment_fast import kernels
-
-
-def _ellipses(rng: np.random.Generator, shape: tuple[int, int]) -> np.ndarray:
-    """A bool mask of one to three filled ellipses, some touching the frame's edge."""
-    h, w = shape
-    m = np.zeros(shape, np.uint8)
-    for _ in range(int(rng.integers(1, 4))):
-        centre = (int(rng.integers(0, w)), int(rng.integers(0, h)))
-        axes = (int(rng.integers(3, max(w // 2, 4))), int(rng.integers(3, max(h // 2, 4))))
-        cv2.ellipse(m, centre, axes, float(rng.uniform(0, 180)), 0, 360, 1, -1)
-    return m.astype(bool)
 
 
 def _brute_distance(hand: np.ndarray) -> np.ndarray:
@@ -35,7 +24,7 @@ def _brute_distance(hand: np.ndarray) -> np.ndarray:
 def test_hand_distance_is_the_correctly_rounded_distance() -> None:
     rng = np.random.default_rng(3)
     for shape in ((1, 1), (1, 17), (23, 1), (31, 40), (57, 44)):
-        hand = _ellipses(rng, shape) if min(shape) > 1 else rng.random(shape) < 0.7
+        hand = blobs(rng, shape, 3) > 0 if min(shape) > 1 else rng.random(shape) < 0.7
         d = palm.hand_distance(hand)
         assert d.dtype == np.float32 and d.shape == shape
         assert np.array_equal(d, _brute_distance(hand)), shape
@@ -43,7 +32,7 @@ def test_hand_distance_is_the_correctly_rounded_distance() -> None:
 
 def test_hand_distance_does_not_depend_on_where_the_mask_lives() -> None:
     rng = np.random.default_rng(4)
-    hand = _ellipses(rng, (97, 83))
+    hand = blobs(rng, (97, 83), 3) > 0
     ref = palm.hand_distance(hand)
     for offset in range(1, 9):  # the same mask at other addresses, in a bigger buffer
         buf = np.zeros(hand.size + offset, bool)[offset:].reshape(hand.shape)
@@ -55,7 +44,8 @@ def test_hand_distance_does_not_depend_on_where_the_mask_lives() -> None:
 def test_palm_circle_is_the_same_on_both_backends(monkeypatch: pytest.MonkeyPatch) -> None:
     rng = np.random.default_rng(5)
     for i in range(60):
-        hand = _ellipses(rng, (int(rng.integers(40, 140)), int(rng.integers(40, 140))))
+        shape = (int(rng.integers(40, 140)), int(rng.integers(40, 140)))
+        hand = blobs(rng, shape, int(rng.integers(1, 4))) > 0
         if not hand.any():
             continue
         fast = palm.palm_circle(hand, 4.0, 0.9)

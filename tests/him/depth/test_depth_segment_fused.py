@@ -9,6 +9,7 @@ import importlib.util
 import cv2
 import numpy as np
 import pytest
+from mask_fixtures import blobs
 
 from him.depth import _segment_fast, hand_mask, segment
 from him.depth.camera import CameraIntrinsics
@@ -24,24 +25,13 @@ def k(monkeypatch: pytest.MonkeyPatch):
     return kernels
 
 
-def _blobs(rng: np.random.Generator, shape: tuple[int, int], n: int = 4) -> np.ndarray:
-    m = np.zeros(shape, np.uint8)
-    h, w = shape
-    for _ in range(n):
-        centre = (int(rng.integers(0, w)), int(rng.integers(0, h)))
-        axes = (int(rng.integers(2, max(3, w // 3))), int(rng.integers(2, max(3, h // 3))))
-        cv2.ellipse(m, centre, axes, float(rng.uniform(0, 180)), 0, 360, 1, -1)
-    m[rng.random(shape) < 0.03] ^= 1
-    return m
-
-
 @pytest.mark.parametrize("size", [3, 5, 7, 11])
 def test_open_close_and_dilation_match_opencv(k, size: int) -> None:
     se = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
     widths, rows, _ = _segment_fast._element(se)
     rng = np.random.default_rng(size)
     for shape in ((1, 1), (2, 9), (9, 2), (40, 57), (3 * size, 2 * size + 1)):
-        for m in ((rng.random(shape) < 0.5).astype(np.uint8), _blobs(rng, shape)):
+        for m in ((rng.random(shape) < 0.5).astype(np.uint8), blobs(rng, shape, flip=0.03)):
             got = m.copy()
             k.open_close(got, widths, rows)
             ref = cv2.morphologyEx(cv2.morphologyEx(m, cv2.MORPH_OPEN, se), cv2.MORPH_CLOSE, se)
@@ -72,7 +62,7 @@ def test_ring_counts_of_an_empty_or_edge_hand_match_opencv(k) -> None:
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
     rng = np.random.default_rng(11)
     z = rng.uniform(0.5, 0.8, (30, 40)).astype(np.float32)
-    for hand in (np.zeros((30, 40), bool), np.ones((30, 40), bool), _blobs(rng, (30, 40), 1) > 0):
+    for hand in (np.zeros((30, 40), bool), np.ones((30, 40), bool), blobs(rng, (30, 40), 1, flip=0.03) > 0):
         hand[0, :] = hand.any()  # the mask meets the frame's edge where it has pixels
         ring = cv2.dilate(hand.astype(np.uint8), kernel).astype(bool) & ~hand
         near = cv2.dilate(np.where(hand, z, 0).astype(np.float32), kernel)[ring]
@@ -102,7 +92,7 @@ def test_median_by_selection_is_numpy_median(k) -> None:
 
 def _crop(rng: np.random.Generator, case: int) -> tuple[np.ndarray, np.ndarray]:
     """A depth and colour crop with a skin blob in front of a desk; ``case`` varies the content."""
-    blob = _blobs(rng, (60, 80), 3) > 0
+    blob = blobs(rng, (60, 80), 3, flip=0.03) > 0
     z = np.where(blob, rng.integers(690, 710, blob.shape), 800).astype(np.uint16)
     z[rng.random(blob.shape) < 0.05] = 0
     rgb = np.where(blob[..., None], (224, 172, 150), (110, 120, 140)).astype(np.uint8)
@@ -170,7 +160,10 @@ def test_largest_component_on_runs_is_the_pixel_labelling(k) -> None:
     rng = np.random.default_rng(14)
     for seed in range(40):
         shape = ((1, 1), (1, 30), (30, 1), (45, 61))[seed % 4]
-        m = _blobs(rng, shape, 1 + seed % 5) if seed % 3 else (rng.random(shape) < 0.45).astype(np.uint8)
+        if seed % 3:
+            m = blobs(rng, shape, 1 + seed % 5, flip=0.03)
+        else:
+            m = (rng.random(shape) < 0.45).astype(np.uint8)
         if seed % 7 == 0:  # equal areas: the first in raster order wins
             m[:] = 0
             m[-1:, -1:] = 1

@@ -4,6 +4,9 @@ The recognition library. It depends on numpy, scipy, scikit-learn, OpenCV and h5
 the simulator, so it serves real recordings on machines without MuJoCo.
 """
 
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
 from him._version import __version__
 from him.errors import (
     DataFormatError,
@@ -15,44 +18,23 @@ from him.errors import (
 from him.joints import CANONICAL_JOINTS, JOINT_RANGES, PALM_SITE, TIP_SITES
 from him.motions import FINGERS, MOTION_NAMES, MOTIONS, REST_LABEL, Motion, get_motion
 
-# The estimators, the recogniser, the experiment and NotFittedYetError load scikit-learn, skops and
-# matplotlib: they are
-# imported when first used (PEP 562), so that `import him` (and the `him` command) starts quickly.
-_LAZY: dict[str, str] = {
-    "NotFittedYetError": "him.errors",
-    "CLASSIFIER_NAMES": "him.classify",
-    "ADAGClassifier": "him.classify",
-    "DAGClassifier": "him.classify",
-    "FuzzyCMeansClassifier": "him.classify",
-    "make_classifier": "him.classify",
-    "make_knn": "him.classify",
-    "make_ovo": "him.classify",
-    "make_ovr": "him.classify",
-    "ExperimentConfig": "him.evaluation.experiment",
-    "run_experiment": "him.evaluation.experiment",
-    "write_report": "him.evaluation.report",
-    "TrialData": "him.recognition.features",
-    "trials_from_recording": "him.recognition.features",
-    "Recognizer": "him.recognition.recognizer",
-}
-_SUBPACKAGES = ("classify", "cli", "data", "depth", "emg", "evaluation", "recognition", "stream")
-
-
-def __getattr__(name: str) -> object:
-    import importlib
-
-    if name in _LAZY:
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    if name in _SUBPACKAGES:
-        return importlib.import_module(f"him.{name}")
-    raise AttributeError(f"module 'him' has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY) | set(_SUBPACKAGES))
-
+if TYPE_CHECKING:  # these load scikit-learn, skops and matplotlib: imported on first use (see him._lazy),
+    # so that `import him` (and the `him` command) starts quickly
+    from him.classify import (
+        CLASSIFIER_NAMES,
+        ADAGClassifier,
+        DAGClassifier,
+        FuzzyCMeansClassifier,
+        make_classifier,
+        make_knn,
+        make_ovo,
+        make_ovr,
+    )
+    from him.errors import NotFittedYetError
+    from him.evaluation.experiment import ExperimentConfig, run_experiment
+    from him.evaluation.report import write_report
+    from him.recognition.features import TrialData, trials_from_recording
+    from him.recognition.recognizer import Recognizer
 
 __all__ = [
     "CANONICAL_JOINTS",
@@ -87,3 +69,5 @@ __all__ = [
     "trials_from_recording",
     "write_report",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

@@ -8,29 +8,33 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")  # before the first import of mujoco; the user's choice wins
 
+from typing import TYPE_CHECKING
 
-from teleop.demo import run_demo
+from him._lazy import attach
 from teleop.envs import ENV_IDS, register_envs
-from teleop.generate.protocol import PRESETS, Protocol, get_preset
-from teleop.hands import (
-    HandDescription,
-    Reachability,
-    Retargeter,
-    SimHand,
-    builtin_hand,
-    load_hand_description,
-    resolve_hand,
-)
-from teleop.metrics import FIDELITY_THRESHOLD, TransferMetrics
-from teleop.overlay import MOTION_COLOURS, compose_frame
-from teleop.primitives import AMPLITUDE_RANGE, PRIMITIVES, SPEED_RANGE, Primitive, make_primitive, sample
-from teleop.session import SWITCH_MODES, TeleopSession
-from teleop.session_summary import SessionSummary
-from teleop.sim.hand import HAND_LENGTH_RANGE, REFERENCE_HAND_LENGTH, HandModel
-from teleop.sim.ik import FingertipIK, IKResult
-from teleop.sim.kinect import KinectCamera, KinectCrop, KinectFrame
-from teleop.sim.scene import OBJECT_NAMES, park_objects, place_object
-from teleop.video import VideoWriter, read_video_frames
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from teleop.demo import run_demo
+    from teleop.generate.protocol import PRESETS, Protocol, get_preset
+    from teleop.hands import (
+        HandDescription,
+        Reachability,
+        Retargeter,
+        SimHand,
+        builtin_hand,
+        load_hand_description,
+        resolve_hand,
+    )
+    from teleop.metrics import FIDELITY_THRESHOLD, TransferMetrics
+    from teleop.overlay import MOTION_COLOURS, compose_frame
+    from teleop.primitives import AMPLITUDE_RANGE, PRIMITIVES, SPEED_RANGE, Primitive, make_primitive, sample
+    from teleop.session import SWITCH_MODES, TeleopSession
+    from teleop.session_summary import SessionSummary
+    from teleop.sim.hand import HAND_LENGTH_RANGE, REFERENCE_HAND_LENGTH, HandModel
+    from teleop.sim.ik import FingertipIK, IKResult
+    from teleop.sim.kinect import KinectCamera, KinectCrop, KinectFrame
+    from teleop.sim.scene import OBJECT_NAMES, park_objects, place_object
+    from teleop.video import VideoWriter, read_video_frames
 
 register_envs()  # the gymnasium ids; nothing is built until an environment is made
 
@@ -74,3 +78,5 @@ __all__ = [
     "run_demo",
     "sample",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

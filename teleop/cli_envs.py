@@ -21,7 +21,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -29,8 +29,10 @@ from him._validation import format_choices
 from him.cli.argtypes import integer
 from him.errors import InvalidInputError
 from him.motions import get_motion
-from him.recognition.recognizer import Recognizer
 from teleop.cli_signals import exit_code, how_stopped, sigterm_as_interrupt
+
+if TYPE_CHECKING:  # the recogniser loads scikit-learn: imported where a verb uses it
+    from him.recognition.recognizer import Recognizer
 
 __all__ = [
     "ENV_CHOICES",
@@ -79,6 +81,7 @@ def train_small_recognizer(
     ``mini`` protocol with one key frame per trial), about 0.3 s per trial on one core.
     """
     from him.recognition import trials_from_recording
+    from him.recognition.recognizer import Recognizer
     from teleop.generate.demonstrator import simulate_session
     from teleop.generate.protocol import get_preset
 

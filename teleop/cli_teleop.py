@@ -21,14 +21,16 @@ import contextlib
 import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from him.cli.argtypes import number
 from him.errors import InvalidInputError
-from him.recognition.recognizer import Recognizer
 from him.stream.source import Source
+from teleop.choices import SWITCH_MODES
 from teleop.cli_signals import exit_code, how_stopped, sigterm_as_interrupt
-from teleop.session_decisions import SWITCH_MODES
+
+if TYPE_CHECKING:  # the recogniser loads scikit-learn: imported where a verb uses it
+    from him.recognition.recognizer import Recognizer
 
 __all__ = ["open_source", "parse_source", "register_demo", "register_teleop"]
 
@@ -125,6 +127,7 @@ def load_window_model(path: str | os.PathLike[str]) -> Recognizer:
         InvalidInputError: a trial-mode model (the message says how to fit one).
     """
     from him.errors import DataFormatError
+    from him.recognition.recognizer import Recognizer
 
     p = Path(path)
     if not p.is_file():

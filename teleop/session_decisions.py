@@ -31,14 +31,12 @@ import numpy as np
 from him.errors import InvalidInputError
 from him.motions import REST_LABEL, get_motion
 from him.stream.online import Decision
+from teleop.choices import SWITCH_MODES
 from teleop.metrics import TransferMetrics
 from teleop.primitives import PrimitiveScheduler
 from teleop.session_truth import TruthTracker
 
 __all__ = ["SWITCH_MODES", "DecisionRouter"]
-
-SWITCH_MODES: tuple[str, ...] = ("commit", "settle", "follow")
-"""The switch policies (module docstring)."""
 
 
 class DecisionRouter:

@@ -50,6 +50,38 @@ def test_import_him_does_not_load_scikit_learn():
     assert out.stdout.strip() == "False"
 
 
+HEAVY = ("sklearn", "skops", "matplotlib", "h5py", "scipy", "numba", "mujoco", "mink", "cv2")
+
+
+def test_building_the_parser_loads_no_heavy_library():
+    """`him --help`, `him motions` and argument errors answer at once: every verb (the simulator's too)
+    registers its options without importing what it runs on."""
+    code = (
+        "import sys, him.cli.app\n"
+        "parser = him.cli.app.build_parser()\n"
+        "verbs = parser._subparsers._group_actions[0].choices\n"
+        "print(','.join(sorted(verbs)))\n"
+        f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    verbs, loaded = out.stdout.splitlines()
+    assert {"train", "experiment", "import", "stream", "generate", "teleop", "demo", "evaluate-env"} <= set(
+        verbs.split(",")
+    )
+    assert loaded == "", f"building the parser imported {loaded}"
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_lazy_exports_are_listed(package):
+    """A package's lazily imported names (its `if TYPE_CHECKING:` imports) are all in its __all__."""
+    from him._lazy import lazy_names
+
+    mod = importlib.import_module(package)
+    if getattr(mod, "__getattr__", None) is None:
+        return
+    assert set(lazy_names(mod.__file__)) <= set(mod.__all__)
+
+
 def test_not_fitted_yet_error_is_one_class_and_scikit_learns():
     from sklearn.exceptions import NotFittedError
 

@@ -26,6 +26,7 @@ from sklearn.neighbors import KNeighborsClassifier
 from sklearn.svm import SVC
 
 from him._validation import format_choices
+from him.classify.choices import CLASSIFIER_NAMES
 from him.classify.fcm import FuzzyCMeansClassifier
 from him.classify.pairwise import ADAGClassifier, DAGClassifier
 from him.errors import InvalidInputError
@@ -39,9 +40,6 @@ __all__ = [
     "make_ovo",
     "make_ovr",
 ]
-
-CLASSIFIER_NAMES: tuple[str, ...] = ("adag", "dag", "ovo", "ovr", "knn", "fcm", "fcm_seeded", "lda")
-"""Valid classifier names: the paper's six methods, the class-seeded FCM and LDA."""
 
 
 def make_ovo(C: float = 1.0, gamma: float | str = "scale", **svc_params: Any) -> SVC:

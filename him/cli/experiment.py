@@ -5,8 +5,9 @@ argument goes through before any recording is read."""
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
-from him.classify.baselines import CLASSIFIER_NAMES
+from him.classify.choices import CLASSIFIER_NAMES
 from him.cli.recognition_args import (
     FOLDS_RANGE,
     MAX_SEED,
@@ -20,19 +21,19 @@ from him.cli.recognition_args import (
     stride,
     vote,
 )
-from him.evaluation.adaptation import ADAPT_MODES, calibration_reps
-from him.evaluation.experiment import ExperimentConfig, run_experiment
-from him.evaluation.experiment_config import DEFAULT_PROTOCOLS, PAPER_SPLITS, PROTOCOLS, SESSION_PAIRS
-from him.evaluation.report import check_report_target, write_report
-from him.evaluation.report_markdown import paper_accuracy
-from him.evaluation.results import ExperimentResult
-from him.recognition.features import MODALITIES
+from him.evaluation.choices import ADAPT_MODES, DEFAULT_PROTOCOLS, PAPER_SPLITS, PROTOCOLS, SESSION_PAIRS
+from him.recognition.choices import MODALITIES
+
+if TYPE_CHECKING:  # the experiment's modules load scikit-learn and matplotlib: imported when it runs
+    from him.evaluation.results import ExperimentResult
 
 __all__ = ["EXPERIMENT_DESCRIPTION", "EXPERIMENT_EPILOG", "cmd_experiment", "register_experiment"]
 
 
 def _experiment_header(result: ExperimentResult) -> list[str]:
     """What the console table rests on: protocols, decisions, classes, the interval."""
+    from him.evaluation.adaptation import calibration_reps
+
     c = result.config
     if c.mode == "window":
         vote = "no vote" if c.vote == 1 else f"causal majority vote over the last {c.vote} windows"
@@ -63,6 +64,10 @@ def _cell(result: ExperimentResult, p: str, m: str, c: str) -> str:
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     """``him experiment``: the paper's protocols, report and figures."""
+    from him.evaluation.experiment import ExperimentConfig, run_experiment
+    from him.evaluation.report import check_report_target, write_report
+    from him.evaluation.report_markdown import paper_accuracy
+
     protocols = tuple(p for names in args.protocols for p in names) if args.protocols else DEFAULT_PROTOCOLS
     cfg = ExperimentConfig(
         protocols=protocols,

@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from him.cli.argtypes import integer, number
-from him.data.importers import EMG_UNITS, FORMAT_HELP, IMPORT_FORMATS, LABEL_TRACKS, import_to_dataset
+from him.data.importers.choices import FORMAT_HELP, IMPORT_FORMATS
+from him.data.importers.core import EMG_UNITS, LABEL_TRACKS
 from him.data.recording import Recording
 
 __all__ = ["cmd_import", "register"]
@@ -43,6 +44,8 @@ def _summary(rec: Recording, path: Path) -> str:
 
 def cmd_import(args: argparse.Namespace) -> int:
     """``him import``: convert a file or folder of recordings into a data set."""
+    from him.data.importers.to_dataset import import_to_dataset  # the readers and h5py: when it runs
+
     options = {
         "fs": args.fs,
         "unit": args.unit,

@@ -23,29 +23,35 @@ the default protocols (within, loso) run. ``--mode window`` decides per window (
 ``--step-s``, ``--vote``, see :mod:`him.evaluation.windows`). The console table gives each accuracy
 with its 95 % interval (the report's) and the number of decisions.
 
-The help texts are plain text (argparse prints them verbatim): no reStructuredText markup there.
+The help texts are plain text (argparse prints them verbatim): no reStructuredText markup there. The
+verbs import the recogniser, the data set reader and the model file when they run, so building the
+parser (for ``him --help`` or any other verb) does not load scikit-learn, h5py or skops.
 """
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from him.classify.baselines import CLASSIFIER_NAMES
+from him.classify.choices import CLASSIFIER_NAMES
 from him.cli.experiment import register_experiment
 from him.cli.recognition_args import dataset_dir, features_option, gamma, interrupted, positive
-from him.data import open_dataset
-from him.recognition.features import MODALITIES, TRIAL_SOURCES, TrialData, trials_from_recording
-from him.recognition.model_file import check_output_file
-from him.recognition.recognizer import MODES, Recognizer
+from him.recognition.choices import MODALITIES, MODES, TRIAL_SOURCES
+
+if TYPE_CHECKING:
+    from him.recognition.features import TrialData
 
 __all__ = ["cmd_evaluate", "cmd_train", "format_confusion", "load_trials", "register"]
 
 
 def load_trials(dataset: str, source: str = "trials") -> tuple[list[TrialData], np.ndarray, list[str] | None]:
     """All trials of a data set directory, their labels, and the class names its recordings declare."""
+    from him.data import open_dataset
+    from him.recognition.features import trials_from_recording
+
     ds = open_dataset(dataset)
     trials: list[TrialData] = []
     labels: list[np.ndarray] = []
@@ -68,6 +74,9 @@ def format_confusion(cm: np.ndarray, names: Sequence[str]) -> str:
 
 def cmd_train(args: argparse.Namespace) -> int:
     """``him train``: fit a Recognizer on every trial of a data set and save it."""
+    from him.recognition.model_file import check_output_file
+    from him.recognition.recognizer import Recognizer
+
     model = Recognizer(
         modality=args.modality,
         classifier=args.classifier,
@@ -97,6 +106,8 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     """``him evaluate``: accuracy and confusion matrix of a saved model on a data set."""
+    from him.recognition.recognizer import Recognizer
+
     model = Recognizer.load(args.model)
     trials, y, _ = load_trials(args.dataset, args.source)
     if not trials:

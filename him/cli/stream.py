@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 
 from him.cli.argtypes import integer, number
-from him.data import Recording, open_dataset, read_recording
+from him.data.recording import Recording
 from him.errors import DataFormatError, InvalidInputError
 from him.stream._pylsl import import_pylsl
 from him.stream.lsl_outlet import marker_stream_name, publish_recording
@@ -50,6 +50,8 @@ def load_recording(path: str | Path, subject: int | None = None) -> Recording:
         InvalidInputError: no recording of ``subject`` there, or a data set of several recordings and
             no ``subject``.
     """
+    from him.data import open_dataset, read_recording  # h5py: when a recording is read
+
     p = Path(path)
     if not p.exists():
         raise DataFormatError(f"{p} does not exist; expected a recording file (.h5) or a data-set folder")

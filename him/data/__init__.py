@@ -9,54 +9,59 @@
   NinaPro .mat, CSV folders, NPZ; :mod:`him.data.importers`) as recordings and data sets.
 """
 
-from him.data.dataset import (
-    DATASET_FORMAT_NAME,
-    DATASET_FORMAT_VERSION,
-    MANIFEST_NAME,
-    Dataset,
-    Manifest,
-    ManifestEntry,
-    is_dataset,
-    manifest_entry,
-    open_dataset,
-    read_manifest,
-    recording_filename,
-    write_manifest,
-)
-from him.data.hdf5 import COMPRESSIONS, atomic_file, write_recording
-from him.data.hdf5_read import (
-    FORMAT_NAME,
-    FORMAT_VERSION,
-    FrameBatch,
-    RecordingInfo,
-    is_recording_file,
-    read_frames,
-    read_recording,
-    read_recording_info,
-)
-from him.data.importers import (
-    IMPORT_FORMATS,
-    ImportOptions,
-    detect_format,
-    import_recordings,
-    import_to_dataset,
-)
-from him.data.output_dir import check_output_dir, prepare_output_dir
-from him.data.real import (
-    ASL_LETTERS,
-    ASL_ROOT,
-    MYO_CLASS_NAMES,
-    MYO_FS_NOMINAL,
-    MYO_ROOT,
-    REAL_DATA_ENV,
-    AslDepthFrame,
-    MyoFile,
-    list_myo_recordings,
-    load_asl_depth,
-    load_myo_recording,
-    real_data_root,
-)
-from him.data.recording import RESERVED_ATTRS, TRIAL_DTYPE, Recording, Trial, make_trials
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from him.data.dataset import (
+        DATASET_FORMAT_NAME,
+        DATASET_FORMAT_VERSION,
+        MANIFEST_NAME,
+        Dataset,
+        Manifest,
+        ManifestEntry,
+        is_dataset,
+        manifest_entry,
+        open_dataset,
+        read_manifest,
+        recording_filename,
+        write_manifest,
+    )
+    from him.data.hdf5 import COMPRESSIONS, atomic_file, write_recording
+    from him.data.hdf5_read import (
+        FORMAT_NAME,
+        FORMAT_VERSION,
+        FrameBatch,
+        RecordingInfo,
+        is_recording_file,
+        read_frames,
+        read_recording,
+        read_recording_info,
+    )
+    from him.data.importers import (
+        IMPORT_FORMATS,
+        ImportOptions,
+        detect_format,
+        import_recordings,
+        import_to_dataset,
+    )
+    from him.data.output_dir import check_output_dir, prepare_output_dir
+    from him.data.real import (
+        ASL_LETTERS,
+        ASL_ROOT,
+        MYO_CLASS_NAMES,
+        MYO_FS_NOMINAL,
+        MYO_ROOT,
+        REAL_DATA_ENV,
+        AslDepthFrame,
+        MyoFile,
+        list_myo_recordings,
+        load_asl_depth,
+        load_myo_recording,
+        real_data_root,
+    )
+    from him.data.recording import RESERVED_ATTRS, TRIAL_DTYPE, Recording, Trial, make_trials
 
 __all__ = [
     "ASL_LETTERS",
@@ -107,3 +112,5 @@ __all__ = [
     "write_manifest",
     "write_recording",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

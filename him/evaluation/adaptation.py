@@ -39,6 +39,7 @@ from sklearn.preprocessing import StandardScaler
 
 from him._validation import format_choices
 from him.errors import InvalidInputError
+from him.evaluation.choices import ADAPT_MODES
 
 if TYPE_CHECKING:
     from him.evaluation.protocols import Fold
@@ -53,9 +54,6 @@ __all__ = [
     "describe_adaptation",
     "split_calibration",
 ]
-
-ADAPT_MODES: tuple[str, ...] = ("none", "rescale", "recalibrate", "rescale+recalibrate")
-"""Session adaptations of the cross-session protocol (module docstring)."""
 
 
 def _supervised(adapt: str) -> bool:

@@ -15,6 +15,7 @@ from him.depth.features import KinectFeatureParams
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError
 from him.evaluation.adaptation import check_adapt
+from him.evaluation.choices import DEFAULT_PROTOCOLS, PAPER_SPLITS, PROTOCOLS, SESSION_PAIRS
 from him.evaluation.windows import check_search_stride
 from him.recognition.checks import check_number
 from him.recognition.emg_columns import check_emg_features
@@ -23,19 +24,6 @@ from him.recognition.recognizer import MODES
 from him.recognition.thresholds import AUTO_EPS, check_eps
 
 __all__ = ["DEFAULT_PROTOCOLS", "PAPER_SPLITS", "PROTOCOLS", "SESSION_PAIRS", "ExperimentConfig"]
-
-PROTOCOLS: tuple[str, ...] = ("within", "loso", "cross-session")
-"""Valid protocol names: within-subject k-fold CV (the paper's, k = 5), leave one subject out, and
-train on one session of a subject, test on another (:data:`SESSION_PAIRS`)."""
-DEFAULT_PROTOCOLS: tuple[str, ...] = ("within", "loso")
-"""The protocols run when none is named (cross-session needs subjects recorded in several sessions)."""
-SESSION_PAIRS: tuple[str, ...] = ("first", "all")
-"""Cross-session designs: ``first`` trains on each subject's first session and tests on each later one
-(the field's usual: a model calibrated once, used on later days); ``all`` takes every ordered pair of
-sessions (train on a, test on b ≠ a)."""
-
-PAPER_SPLITS = 5
-"""Folds of the paper's within-subject cross-validation."""
 
 
 _MAX_SEED = 2**32 - 1  # the largest seed numpy's RandomState (and so scikit-learn) accepts

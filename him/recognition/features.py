@@ -55,6 +55,7 @@ from him.emg.features import (
 from him.errors import InvalidInputError, NotFittedYetError
 from him.recognition import parallel
 from him.recognition.checks import check_emg_range
+from him.recognition.choices import MODALITIES
 from him.recognition.emg_columns import (
     EmgFeatures,
     check_emg_features,
@@ -91,9 +92,6 @@ __all__ = [
 ]
 
 logger = logging.getLogger(__name__)
-
-MODALITIES: tuple[str, ...] = ("hybrid", "semg", "kinect")
-"""Valid ``modality`` names: both sensors fused (Eq. 26), sEMG alone, Kinect alone."""
 
 
 def check_modality(modality: str) -> str:

@@ -54,6 +54,7 @@ from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError, NotFittedYetError
 from him.motions import MOTION_NAMES
 from him.recognition.checks import check_emg_range, check_labels, check_number
+from him.recognition.choices import MODES
 from him.recognition.classifiers import SVM_CLASSIFIERS, classifier_for
 from him.recognition.emg_columns import check_emg_features, emg_segment_vector, emg_window_matrix
 from him.recognition.features import (
@@ -70,9 +71,6 @@ from him.recognition.thresholds import AUTO_EPS, check_eps
 from him.recognition.trials import check_trials
 
 __all__ = ["MODES", "SVM_CLASSIFIERS", "Recognizer", "classifier_for"]
-
-MODES: tuple[str, ...] = ("trial", "window")
-"""Valid ``mode`` names."""
 
 
 class Recognizer(ClassifierMixin, BaseEstimator):

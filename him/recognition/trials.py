@@ -46,6 +46,7 @@ from him.emg.envelope import CALIBRATION_S
 from him.emg.filters import EMGFilter
 from him.emg.segmentation import Segment, segment_sum, sum_counts
 from him.errors import InvalidInputError
+from him.recognition.choices import TRIAL_SOURCES
 from him.recognition.parallel import thread_map
 
 __all__ = [
@@ -64,8 +65,6 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-TRIAL_SOURCES: tuple[str, ...] = ("trials", "segmentation")
-"""Where :func:`trials_from_recording` takes trial boundaries from."""
 REST_SOURCES: tuple[str, ...] = ("labels", "start")
 """Where :func:`segment_recording` calibrates the threshold: the rest labels, or the first seconds."""
 SEGMENT_HIGHPASS_HZ = 20.0

@@ -11,19 +11,24 @@ LSL needs the optional ``pylsl`` (``pip install "him-skill-transfer[lsl]"``); it
 an LSL stream is opened.
 """
 
-from him.stream._pylsl import LSL_EXTRA_HINT, DependencyNotInstalledError
-from him.stream.lsl import LSLSource
-from him.stream.lsl_outlet import (
-    MARKER_SUFFIX,
-    LSLOutlet,
-    PublishResult,
-    marker_stream_name,
-    publish_recording,
-)
-from him.stream.markers import REST_MARKER, MarkerTrack, marker_for_label, parse_marker
-from him.stream.online import DECISION_KINDS, Decision, OnlineRecognizer
-from him.stream.replay import CHUNK_S_RANGE, ReplaySource
-from him.stream.source import UNITS, Chunk, Frame, Source, StreamClosedError
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from him.stream._pylsl import LSL_EXTRA_HINT, DependencyNotInstalledError
+    from him.stream.lsl import LSLSource
+    from him.stream.lsl_outlet import (
+        MARKER_SUFFIX,
+        LSLOutlet,
+        PublishResult,
+        marker_stream_name,
+        publish_recording,
+    )
+    from him.stream.markers import REST_MARKER, MarkerTrack, marker_for_label, parse_marker
+    from him.stream.online import DECISION_KINDS, Decision, OnlineRecognizer
+    from him.stream.replay import CHUNK_S_RANGE, ReplaySource
+    from him.stream.source import UNITS, Chunk, Frame, Source, StreamClosedError
 
 __all__ = [
     "CHUNK_S_RANGE",
@@ -49,3 +54,5 @@ __all__ = [
     "parse_marker",
     "publish_recording",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

@@ -1,7 +1,12 @@
 """Data generation: the protocol, the demonstrator that performs it, data sets and snapshot pictures."""
 
-from teleop.generate.live import GenerationStats, PerformedMotion, SimulatedSubject
-from teleop.generate.protocol import FRAME_MODES, PRESETS, Protocol, TrialPlan, get_preset
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from teleop.generate.live import GenerationStats, PerformedMotion, SimulatedSubject
+    from teleop.generate.protocol import FRAME_MODES, PRESETS, Protocol, TrialPlan, get_preset
 
 __all__ = [
     "FRAME_MODES",
@@ -13,3 +18,5 @@ __all__ = [
     "TrialPlan",
     "get_preset",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

@@ -7,9 +7,16 @@ it with actuator targets and measures what happened to the object (:class:`Succe
 fingertip path with the grip strategy of :mod:`teleop.manip.grip`).
 """
 
-from teleop.manip.contact import PHYSICS_HZ
-from teleop.manip.expert import GripExpert
-from teleop.manip.success import SuccessReport
-from teleop.manip.task import ManipulationTask
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from teleop.manip.contact import PHYSICS_HZ
+    from teleop.manip.expert import GripExpert
+    from teleop.manip.success import SuccessReport
+    from teleop.manip.task import ManipulationTask
 
 __all__ = ["PHYSICS_HZ", "GripExpert", "ManipulationTask", "SuccessReport"]
+
+__getattr__, __dir__ = attach(__name__, __file__)

@@ -4,11 +4,22 @@
 into arrays at a control rate; :class:`teleop.sim.ik.FingertipIK` executes it on any hand.
 """
 
-from teleop.primitives.anchors import OPPOSITION_POSTURE_DEG, HandAnchors, hand_anchors
-from teleop.primitives.base import AMPLITUDE_RANGE, SPEED_RANGE, Primitive
-from teleop.primitives.limiter import RateLimiter
-from teleop.primitives.registry import PRIMITIVES, make_primitive, make_primitives, sample
-from teleop.primitives.scheduler import MAX_ACCEL, MAX_SPEED, PrimitiveScheduler, SchedulerOutput, peak_rates
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from teleop.primitives.anchors import OPPOSITION_POSTURE_DEG, HandAnchors, hand_anchors
+    from teleop.primitives.base import AMPLITUDE_RANGE, SPEED_RANGE, Primitive
+    from teleop.primitives.limiter import RateLimiter
+    from teleop.primitives.registry import PRIMITIVES, make_primitive, make_primitives, sample
+    from teleop.primitives.scheduler import (
+        MAX_ACCEL,
+        MAX_SPEED,
+        PrimitiveScheduler,
+        SchedulerOutput,
+        peak_rates,
+    )
 
 __all__ = [
     "AMPLITUDE_RANGE",
@@ -28,3 +39,5 @@ __all__ = [
     "peak_rates",
     "sample",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

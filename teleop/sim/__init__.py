@@ -1,13 +1,18 @@
 """The simulator: the hand model, fingertip IK (mink), the Kinect renderer, the scene and its objects."""
 
-from teleop.sim.command import MAX_VELOCITY, ActuatorGuard, ctrl_from_qpos
-from teleop.sim.hand import HAND_LENGTH_RANGE, REFERENCE_HAND_LENGTH, HandModel
-from teleop.sim.ik import FingertipIK, IKResult
-from teleop.sim.kinect import KinectCamera
-from teleop.sim.kinect_frames import KinectCrop, KinectFrame
-from teleop.sim.mjcf_camera import FOVY_TOLERANCE_DEG
-from teleop.sim.physics import LIMIT_TOLERANCE, TIMESTEP_RANGE, limited_joints, step_checked
-from teleop.sim.scene import OBJECT_NAMES, object_names, park_objects, place_object
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from teleop.sim.command import MAX_VELOCITY, ActuatorGuard, ctrl_from_qpos
+    from teleop.sim.hand import HAND_LENGTH_RANGE, REFERENCE_HAND_LENGTH, HandModel
+    from teleop.sim.ik import FingertipIK, IKResult
+    from teleop.sim.kinect import KinectCamera
+    from teleop.sim.kinect_frames import KinectCrop, KinectFrame
+    from teleop.sim.mjcf_camera import FOVY_TOLERANCE_DEG
+    from teleop.sim.physics import LIMIT_TOLERANCE, TIMESTEP_RANGE, limited_joints, step_checked
+    from teleop.sim.scene import OBJECT_NAMES, object_names, park_objects, place_object
 
 __all__ = [
     "FOVY_TOLERANCE_DEG",
@@ -31,3 +36,5 @@ __all__ = [
     "place_object",
     "step_checked",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

@@ -13,24 +13,29 @@ Every imported recording carries ``attrs`` ``session``, ``class_names``, ``chann
 (source file, its SHA-256, the importer and its options, the version of this package).
 """
 
-from him.data.importers.core import (
-    EMG_UNITS,
-    LABEL_TRACKS,
-    MIN_DURATION_S,
-    ImportOptions,
-    Provenance,
-    parse_unit,
-)
-from him.data.importers.labels import REST_NAMES
-from him.data.importers.quantise import Quantised, quantise_uV
-from him.data.importers.registry import (
-    FORMAT_HELP,
-    IMPORT_FORMATS,
-    detect_format,
-    import_recordings,
-    iter_recordings,
-)
-from him.data.importers.to_dataset import IMPORT_PRESET, import_to_dataset
+from typing import TYPE_CHECKING
+
+from him._lazy import attach
+
+if TYPE_CHECKING:  # imported on first use at run time: see him._lazy
+    from him.data.importers.core import (
+        EMG_UNITS,
+        LABEL_TRACKS,
+        MIN_DURATION_S,
+        ImportOptions,
+        Provenance,
+        parse_unit,
+    )
+    from him.data.importers.labels import REST_NAMES
+    from him.data.importers.quantise import Quantised, quantise_uV
+    from him.data.importers.registry import (
+        FORMAT_HELP,
+        IMPORT_FORMATS,
+        detect_format,
+        import_recordings,
+        iter_recordings,
+    )
+    from him.data.importers.to_dataset import IMPORT_PRESET, import_to_dataset
 
 __all__ = [
     "EMG_UNITS",
@@ -50,3 +55,5 @@ __all__ = [
     "parse_unit",
     "quantise_uV",
 ]
+
+__getattr__, __dir__ = attach(__name__, __file__)

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from him._validation import format_choices
+from him.data.importers.choices import FORMAT_HELP, IMPORT_FORMATS
 from him.data.importers.core import ImportOptions
 from him.data.importers.csv_folder import import_csv_folder
 from him.data.importers.edf import import_edf
@@ -28,17 +29,6 @@ from him.errors import DataFormatError, InvalidInputError
 
 __all__ = ["FORMAT_HELP", "IMPORT_FORMATS", "detect_format", "import_recordings", "iter_recordings"]
 
-FORMAT_HELP: dict[str, str] = {
-    "xdf": "XDF (LabRecorder, LSL): an EMG stream, markers as labels [pyxdf]",
-    "edf": "EDF(+)/BDF(+) of amplifiers: annotations as labels [pyedflib]",
-    "ninapro": "MATLAB .mat v5/v7.3, NinaPro layout (emg, restimulus, ...)",
-    "csv": "a folder of CSV/TXT files, one trial each, named by --pattern",
-    "npz": "NumPy .npz: emg (N, C), label (N,), optional fs, unit, ...",
-    "myo": "the real-data Myo files (<hand>_hand/<id>-<session>.npz)",
-}
-"""One line per import format."""
-IMPORT_FORMATS: tuple[str, ...] = tuple(FORMAT_HELP)
-"""The names ``--format`` accepts."""
 
 _SUFFIXES = {
     "xdf": (".xdf", ".xdfz", ".gz"),

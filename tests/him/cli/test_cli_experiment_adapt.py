@@ -19,7 +19,7 @@ def test_adapt_and_calibration_reps_reach_the_configuration(
         seen.append((cfg.adapt, cfg.calibration_reps))
         raise KeyboardInterrupt  # stop before any work: the configuration is all this test needs
 
-    monkeypatch.setattr("him.cli.experiment.run_experiment", record)
+    monkeypatch.setattr("him.evaluation.experiment.run_experiment", record)
     base = ["experiment", str(short_sessions), "--out", str(tmp_path / "r"), "--protocol", "cross-session"]
     for extra in ([], ["--adapt", "rescale"], ["--adapt", "rescale+recalibrate", "--calibration-reps", "2"]):
         assert run_cli([*base, *extra])[0] == 130

@@ -87,7 +87,7 @@ def test_ctrl_c_during_the_experiment_exits_130_in_one_line(two_reps, tmp_path, 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("him.cli.experiment.run_experiment", interrupted)
+    monkeypatch.setattr("him.evaluation.experiment.run_experiment", interrupted)
     out_dir = tmp_path / "report"
     code, _, err = run_cli(["experiment", str(two_reps), "--out", str(out_dir)])
     assert code == 130

@@ -19,7 +19,7 @@ def test_repeated_and_comma_listed_protocols_are_one_list(
         seen.append(cfg.protocols)
         raise KeyboardInterrupt  # stop before any work: the configuration is all this test needs
 
-    monkeypatch.setattr("him.cli.experiment.run_experiment", record)
+    monkeypatch.setattr("him.evaluation.experiment.run_experiment", record)
     runs = [
         ["--protocol", "within", "--protocol", "loso"],
         ["--protocol", "within,loso"],

@@ -48,7 +48,7 @@ def no_work(monkeypatch):
         raise AssertionError("recordings were read before the arguments were checked")
 
     monkeypatch.setattr("him.cli.recognition.load_trials", never)
-    monkeypatch.setattr("him.cli.experiment.run_experiment", never)
+    monkeypatch.setattr("him.evaluation.experiment.run_experiment", never)
 
 
 @pytest.fixture

@@ -107,7 +107,7 @@ def test_cli_refuses_bad_strides(tmp_path, monkeypatch, capsys, extra, message) 
     def never(*args, **kwargs):
         raise AssertionError("the experiment ran before the arguments were checked")
 
-    monkeypatch.setattr("him.cli.experiment.run_experiment", never)
+    monkeypatch.setattr("him.evaluation.experiment.run_experiment", never)
     try:
         code = main(["experiment", str(tmp_path), "--out", str(tmp_path / "r"), *extra])
     except SystemExit as exc:

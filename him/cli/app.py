@@ -11,20 +11,20 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
+import select
 import sys
 from collections.abc import Sequence
 from importlib.metadata import entry_points
 
 from him import __version__
+from him.cli.argtypes import BROKEN_PIPE, INTERRUPTED
 from him.errors import HimError
 from him.motions import MOTIONS
 
 __all__ = ["build_parser", "main"]
 
 log = logging.getLogger(__name__)
-
-INTERRUPTED = 130
-"""Exit code after Ctrl-C (128 + SIGINT), as shells report it."""
 
 
 def _cmd_motions(args: argparse.Namespace) -> int:
@@ -89,8 +89,45 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stdout_reader_gone() -> bool:
+    """Whether standard output is a pipe whose reader has closed it (``him motions | head -3``)."""
+    try:
+        fd = sys.stdout.fileno()
+        poller = select.poll()
+    except (AttributeError, OSError, ValueError):  # no file descriptor (captured), or no poll()
+        return False
+    poller.register(fd, select.POLLOUT)
+    return any(ev & select.POLLERR for _, ev in poller.poll(0))
+
+
+def _quiet_stdout() -> None:
+    """Point standard output at the null device, so that flushing it at exit raises nothing."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    os.close(devnull)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``him`` console script; returns the process exit code."""
+    """Entry point of the ``him`` console script; returns the process exit code.
+
+    Output piped into a reader that stops early (``him motions | head -3``) ends the verb quietly with
+    exit code 141 (128 + SIGPIPE), as a shell tool does; a broken pipe of anything else (the video
+    encoder, say) is an error like any other.
+    """
+    try:
+        try:
+            return _main(argv)
+        finally:  # what is still buffered, now (a broken pipe at exit would be printed, not handled)
+            if sys.stdout is not None:
+                sys.stdout.flush()
+    except BrokenPipeError:
+        if not _stdout_reader_gone():
+            raise
+        _quiet_stdout()
+        return BROKEN_PIPE
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -107,6 +144,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except (HimError, OSError) as exc:  # the package's errors, and files that cannot be read or written
+        if isinstance(exc, BrokenPipeError) and _stdout_reader_gone():
+            raise  # main ends the verb quietly
         log.debug("%s failed", args.command, exc_info=True)
         print(f"him {args.command}: error: {exc}", file=sys.stderr)
         return 2

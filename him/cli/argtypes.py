@@ -11,7 +11,12 @@ import argparse
 import math
 from collections.abc import Callable
 
-__all__ = ["integer", "number"]
+__all__ = ["BROKEN_PIPE", "INTERRUPTED", "integer", "number"]
+
+INTERRUPTED = 130
+"""Exit code after Ctrl-C (128 + SIGINT), as a shell reports it."""
+BROKEN_PIPE = 141
+"""Exit code when the reader of the output went away (128 + SIGPIPE), as ``him motions | head`` gives."""
 
 
 def _fmt(v: float) -> str:

@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from him.cli.argtypes import integer, number
+from him.cli.argtypes import INTERRUPTED, integer, number
 from him.data.importers.choices import FORMAT_HELP, IMPORT_FORMATS
 from him.data.importers.core import EMG_UNITS, LABEL_TRACKS
 from him.data.recording import Recording
@@ -21,9 +21,6 @@ __all__ = ["cmd_import", "register"]
 _RATE = number("a sampling rate", 0, unit="Hz", lo_open=True)
 _SUBJECT = integer("a subject id", 0)
 _SESSION = integer("a session number", 1)
-
-INTERRUPTED = 130
-"""Exit code after Ctrl-C (128 + SIGINT), as a shell reports it."""
 
 
 def _names(text: str) -> tuple[str, ...]:

@@ -8,6 +8,7 @@ import math
 import sys
 from pathlib import Path
 
+from him.cli.argtypes import INTERRUPTED
 from him.emg.feature_sets import FEATURE_SETS
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError
@@ -35,8 +36,6 @@ __all__ = [
 MAX_SEED = 2**32 - 1  # the largest seed numpy's RandomState (and so scikit-learn) accepts
 FOLDS_RANGE = (2, 20)
 """Fold counts ``--folds`` accepts."""
-INTERRUPTED = 130
-"""Exit code after Ctrl-C (128 + SIGINT), as a shell reports it."""
 
 
 def _number(text: str) -> float:

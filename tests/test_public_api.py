@@ -73,13 +73,16 @@ def test_building_the_parser_loads_no_heavy_library():
 
 @pytest.mark.parametrize("package", PACKAGES)
 def test_lazy_exports_are_listed(package):
-    """A package's lazily imported names (its `if TYPE_CHECKING:` imports) are all in its __all__."""
+    """A package's lazily imported names (its `if TYPE_CHECKING:` imports) are all in its __all__, and
+    none is also the name of one of its modules (importing that module would replace the name)."""
     from him._lazy import lazy_names
 
     mod = importlib.import_module(package)
     if getattr(mod, "__getattr__", None) is None:
         return
-    assert set(lazy_names(mod.__file__)) <= set(mod.__all__)
+    lazy = set(lazy_names(mod.__file__))
+    assert lazy <= set(mod.__all__)
+    assert not lazy & {m.name for m in pkgutil.iter_modules(mod.__path__)}
 
 
 def test_not_fitted_yet_error_is_one_class_and_scikit_learns():

@@ -38,8 +38,9 @@ import numpy as np
 
 from him.classify.choices import CLASSIFIER_NAMES
 from him.cli.experiment import register_experiment
-from him.cli.recognition_args import dataset_dir, features_option, gamma, interrupted, positive
+from him.cli.recognition_args import dataset_dir, features_option, gamma, interrupted, positive, train_stride
 from him.recognition.choices import MODALITIES, MODES, TRIAL_SOURCES
+from him.recognition.window_stride import AUTO_MAX_WINDOWS
 
 if TYPE_CHECKING:
     from him.recognition.features import TrialData
@@ -74,6 +75,7 @@ def format_confusion(cm: np.ndarray, names: Sequence[str]) -> str:
 
 def cmd_train(args: argparse.Namespace) -> int:
     """``him train``: fit a Recognizer on every trial of a data set and save it."""
+    from him.recognition import window_stride as ws
     from him.recognition.model_file import check_output_file
     from him.recognition.recognizer import Recognizer
 
@@ -86,22 +88,50 @@ def cmd_train(args: argparse.Namespace) -> int:
         window_s=args.window_s,
         step_s=args.step_s,
         emg_features=args.features,
+        train_stride=1 if args.train_stride == "auto" else args.train_stride,
     )
     model.validate_params()
     check_output_file(args.out, overwrite=args.overwrite)
     try:
         trials, y, names = load_trials(args.dataset, args.source)
+        total = 0
+        if args.mode == "window":
+            counts = ws.window_counts(trials, args.window_s, args.step_s)
+            total = int(counts.sum())
+            auto = args.train_stride == "auto"
+            stride = ws.auto_train_stride(counts, ws.AUTO_MAX_WINDOWS) if auto else args.train_stride
+            if stride > 1:
+                how = (
+                    f"at most {ws.AUTO_MAX_WINDOWS:,}; --train-stride 1 fits on every window, for longer"
+                    if auto
+                    else "--train-stride"
+                )
+                print(
+                    f"fitting on every {_ordinal(stride)} window of each trial: "
+                    f"{ws.kept_windows(counts, stride):,} of {total:,} windows ({how})",
+                    flush=True,
+                )
+            model.set_params(train_stride=stride)
         model.set_params(class_names=names).fit(trials, y)
         model.save(args.out)
     except KeyboardInterrupt:
         return interrupted("train", f"no model was written; {args.out} left as it was")
+    if model.train_stride > 1:  # classifying every window of the data set would take longer than the fit
+        accuracy = f"training accuracy not measured ('him evaluate {args.out} {args.dataset}' classifies "
+        accuracy += f"all {total:,} windows)"
+    else:
+        accuracy = f"training accuracy {100 * model.score(trials, y):.2f} %"
     print(
         f"trained {args.modality}/{args.classifier} ({args.mode} mode) on {len(trials)} trials, "
-        f"{len(model.classes_)} classes, {model.n_channels_} channels at {model.fs_:g} Hz; "
-        f"training accuracy {100 * model.score(trials, y):.2f} %"
+        f"{len(model.classes_)} classes, {model.n_channels_} channels at {model.fs_:g} Hz; {accuracy}"
     )
     print(f"model written to {args.out}")
     return 0
+
+
+def _ordinal(k: int) -> str:
+    suffix = "th" if 10 <= k % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(k % 10, "th")
+    return f"{k}{suffix}"
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
@@ -181,6 +211,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--step-s", type=positive, default=0.05, help="window hop of the window mode, s (default 0.05)"
+    )
+    p.add_argument(
+        "--train-stride",
+        type=train_stride,
+        default="auto",
+        metavar="K",
+        help="window mode: fit on every K-th window of each trial; 'auto' (default) the smallest K "
+        f"that keeps at most {AUTO_MAX_WINDOWS:,} windows",
     )
     p.add_argument("--features", **features)
     p.add_argument("--source", **src)

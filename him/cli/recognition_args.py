@@ -30,6 +30,7 @@ __all__ = [
     "positive",
     "seed",
     "stride",
+    "train_stride",
     "vote",
 ]
 
@@ -107,6 +108,19 @@ def stride(text: str) -> int:
         raise argparse.ArgumentTypeError(
             f"expected an integer >= 1 (every K-th window of a trial; 1: every window), got {text!r}"
         )
+    return v
+
+
+def train_stride(text: str) -> int | str:
+    if text == "auto":
+        return text
+    wanted = "'auto' or an integer >= 1 (every K-th window of a trial; 1: every window)"
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
     return v
 
 

@@ -32,6 +32,7 @@ import numpy.typing as npt
 
 from him.errors import InvalidInputError
 from him.recognition.features import TrialData
+from him.recognition.window_stride import every_kth_window
 
 __all__ = [
     "causal_vote",
@@ -95,27 +96,13 @@ def check_search_stride(stride: object, mode: str) -> int:
 
 
 def search_windows(stream: npt.ArrayLike, stride: int) -> np.ndarray:
-    """Every ``stride``-th window of each stream (trial), from its first.
-
-    Args:
-        stream: (N,) trial of each window; the windows of one trial are contiguous.
-        stride: an integer >= 1.
-
-    Returns:
-        (M,) increasing int indices into ``stream``; every trial keeps ``ceil(n_windows / stride)``
-        windows (at least one).
+    """Every ``stride``-th window of each stream (trial), from its first
+    (:func:`him.recognition.window_stride.every_kth_window`).
 
     Raises:
         InvalidInputError: ``stream`` not 1-D, or ``stride`` not an integer >= 1.
     """
-    k = _check_stride(stride)
-    s = np.asarray(stream)
-    if s.ndim != 1:
-        raise InvalidInputError(f"stream must be an (N,) array, got shape {s.shape}")
-    rows = np.arange(s.size)
-    first = np.flatnonzero(np.r_[True, s[1:] != s[:-1]]) if s.size else rows
-    start = first[np.searchsorted(first, rows, side="right") - 1]
-    return np.flatnonzero((rows - start) % k == 0)
+    return every_kth_window(stream, _check_stride(stride))
 
 
 def check_windows_fit(

@@ -69,6 +69,7 @@ from him.recognition.model_file import load_model, save_model
 from him.recognition.stored import encode_pair_params, restore_loaded
 from him.recognition.thresholds import AUTO_EPS, check_eps
 from him.recognition.trials import check_trials
+from him.recognition.window_stride import check_train_stride, every_kth_window
 
 __all__ = ["MODES", "SVM_CLASSIFIERS", "Recognizer", "classifier_for"]
 
@@ -91,6 +92,11 @@ class Recognizer(ClassifierMixin, BaseEstimator):
             that models of sEMG in µV are those of ε = 2 µV exactly; resolved at ``fit``
             (:mod:`him.recognition.thresholds`) and kept for every later window and trial.
         window_s, step_s: window length and hop of the window mode, s, > 0.
+        train_stride: the window mode fits on every k-th window of each trial, from its first (an
+            integer >= 1; 1, the default: every window); prediction always slides every ``step_s``.
+            Neighbouring windows overlap (0.2 s every 0.05 s: by three quarters), so a stride of
+            ``window_s / step_s`` keeps the trials' signal while an SVM fits many times faster (its
+            cost grows with about the square of the windows); must be 1 in trial mode.
         kinect_params: Kinect feature parameters (None: the defaults).
         class_names: names indexed by label (None: :data:`him.motions.MOTION_NAMES`); integer labels
             outside it are named by their number, string labels name themselves.
@@ -124,6 +130,7 @@ class Recognizer(ClassifierMixin, BaseEstimator):
         ssc_eps_uV: float | str = AUTO_EPS,
         window_s: float = 0.2,
         step_s: float = 0.05,
+        train_stride: int = 1,
         kinect_params: KinectFeatureParams | None = None,
         class_names: Sequence[str] | None = None,
     ) -> None:
@@ -139,6 +146,7 @@ class Recognizer(ClassifierMixin, BaseEstimator):
         self.ssc_eps_uV = ssc_eps_uV
         self.window_s = window_s
         self.step_s = step_s
+        self.train_stride = train_stride
         self.kinect_params = kinect_params
         self.class_names = class_names
 
@@ -160,6 +168,7 @@ class Recognizer(ClassifierMixin, BaseEstimator):
             check_number(self.gamma, "gamma")
         check_number(self.window_s, "window_s")
         check_number(self.step_s, "step_s")
+        check_train_stride(self.train_stride, self.mode)
         check_eps(self.zc_eps_uV, "zc_eps_uV")
         check_eps(self.ssc_eps_uV, "ssc_eps_uV")
         check_emg_features(self.emg_features)  # raises on unknown names
@@ -207,6 +216,9 @@ class Recognizer(ClassifierMixin, BaseEstimator):
         else:
             pipe.named_steps["features"].fit(trials)
             W, owner = window_matrix(trials, self.window_s, self.step_s, **self._window_kw(pipe))
+            if self.train_stride > 1:
+                keep = every_kth_window(owner, self.train_stride)
+                W, owner = W[keep], owner[keep]
             pipe[1:].fit(W, y[owner])
             self.window_samples_ = int(self.window_s * trials[0].fs + 0.5)
         self.pipeline_ = pipe

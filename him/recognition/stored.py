@@ -70,6 +70,7 @@ def restore_loaded(model: Any, path: Path) -> None:
             its parameters is invalid (named in the message).
     """
     try:
+        vars(model).setdefault("train_stride", 1)  # a file written before the parameter: every window
         model.classifier_params = decode_pair_params(model.classifier_params)
         if model.kinect_params is not None:
             seg = dataclasses.replace(model.kinect_params.segmentation)

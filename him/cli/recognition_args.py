@@ -114,14 +114,11 @@ def stride(text: str) -> int:
 def train_stride(text: str) -> int | str:
     if text == "auto":
         return text
-    wanted = "'auto' or an integer >= 1 (every K-th window of a trial; 1: every window)"
     try:
-        v = int(text)
-    except ValueError:
+        return stride(text)
+    except argparse.ArgumentTypeError:
+        wanted = "'auto' or an integer >= 1 (every K-th window of a trial; 1: every window)"
         raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected {wanted}, got {text!r}")
-    return v
 
 
 def folds(text: str) -> int:

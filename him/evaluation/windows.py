@@ -32,7 +32,7 @@ import numpy.typing as npt
 
 from him.errors import InvalidInputError
 from him.recognition.features import TrialData
-from him.recognition.window_stride import every_kth_window
+from him.recognition.window_stride import every_kth_window, is_stride
 
 __all__ = [
     "causal_vote",
@@ -68,7 +68,7 @@ def search_stride(window_s: float, step_s: float, stride: int | None = None) -> 
 
 
 def _check_stride(stride: object) -> int:
-    if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
+    if not is_stride(stride):
         raise InvalidInputError(
             f"search_stride must be None (non-overlapping windows) or an integer >= 1 "
             f"(every k-th window of a trial; 1: every window), got {stride!r}"

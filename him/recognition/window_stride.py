@@ -26,9 +26,15 @@ __all__ = [
     "auto_train_stride",
     "check_train_stride",
     "every_kth_window",
+    "is_stride",
     "kept_windows",
     "window_counts",
 ]
+
+
+def is_stride(value: object) -> bool:
+    """Whether ``value`` is an integer >= 1 (not a bool)."""
+    return not isinstance(value, bool) and isinstance(value, int | np.integer) and value >= 1
 
 
 def every_kth_window(stream: npt.ArrayLike, stride: int) -> np.ndarray:
@@ -45,7 +51,7 @@ def every_kth_window(stream: npt.ArrayLike, stride: int) -> np.ndarray:
     Raises:
         InvalidInputError: ``stream`` not 1-D, or ``stride`` not an integer >= 1.
     """
-    if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
+    if not is_stride(stride):
         raise InvalidInputError(f"stride must be an integer >= 1, got {stride!r}")
     s = np.asarray(stream)
     if s.ndim != 1:
@@ -62,7 +68,7 @@ def check_train_stride(stride: object, mode: str) -> int:
     Raises:
         InvalidInputError: naming the value and what is allowed.
     """
-    if isinstance(stride, bool) or not isinstance(stride, int | np.integer) or stride < 1:
+    if not is_stride(stride):
         raise InvalidInputError(
             f"train_stride must be an integer >= 1 (every k-th window of a trial; 1: every window), "
             f"got {stride!r}"
@@ -77,7 +83,7 @@ def check_train_stride(stride: object, mode: str) -> int:
 
 AUTO_MAX_WINDOWS = 20_000
 """The training windows ``him train --train-stride auto`` keeps at most: an ADAG-SVM on the paper's six
-features of eight channels fits 19 400 windows in about 12 s, 39 000 in about 75 s."""
+features of eight real Myo channels fits about 20 000 windows in 12–21 s, 39 000 in about 75 s."""
 
 
 def window_counts(trials: Sequence[TrialData], window_s: float, step_s: float) -> np.ndarray:

@@ -36,7 +36,7 @@ from __future__ import annotations
 
 import copy
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -46,14 +46,13 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from sklearn.pipeline import Pipeline
 from sklearn.preprocessing import StandardScaler
 
-from him._validation import check_finite, format_choices
-from him.classify.baselines import CLASSIFIER_NAMES
+from him._validation import check_finite
 from him.classify.pairwise import ADAGClassifier, DAGClassifier
 from him.depth.features import KinectFeatureParams
 from him.emg.features import DEFAULT_FEATURES
 from him.errors import InvalidInputError, NotFittedYetError
 from him.motions import MOTION_NAMES
-from him.recognition.checks import check_emg_range, check_labels, check_number
+from him.recognition.checks import check_emg_range, check_labels
 from him.recognition.choices import MODES
 from him.recognition.classifiers import SVM_CLASSIFIERS, classifier_for
 from him.recognition.emg_columns import check_emg_features, emg_segment_vector, emg_window_matrix
@@ -61,15 +60,15 @@ from him.recognition.features import (
     KinectFrame,
     TrialData,
     TrialFeatures,
-    check_modality,
     frame_kinect_vector,
     window_matrix,
 )
 from him.recognition.model_file import load_model, save_model
+from him.recognition.params import check_params
 from him.recognition.stored import encode_pair_params, restore_loaded
-from him.recognition.thresholds import AUTO_EPS, check_eps
+from him.recognition.thresholds import AUTO_EPS
 from him.recognition.trials import check_trials
-from him.recognition.window_stride import check_train_stride, every_kth_window
+from him.recognition.window_stride import every_kth_window
 
 __all__ = ["MODES", "SVM_CLASSIFIERS", "Recognizer", "classifier_for"]
 
@@ -154,40 +153,7 @@ class Recognizer(ClassifierMixin, BaseEstimator):
     def validate_params(self) -> None:
         """Check every parameter without fitting (``fit`` does it first); raise InvalidInputError naming
         the first bad one and what is allowed."""
-        check_modality(self.modality)
-        if self.mode not in MODES:
-            raise InvalidInputError(f"unknown mode {self.mode!r}; expected one of: {format_choices(MODES)}")
-        if self.classifier not in CLASSIFIER_NAMES:
-            raise InvalidInputError(
-                f"unknown classifier {self.classifier!r}; expected one of: {format_choices(CLASSIFIER_NAMES)}"
-            )
-        check_number(self.C, "C")
-        if not (isinstance(self.gamma, str) and self.gamma in ("scale", "auto")):
-            if isinstance(self.gamma, str):
-                raise InvalidInputError(f"gamma must be a number > 0, 'scale' or 'auto', got {self.gamma!r}")
-            check_number(self.gamma, "gamma")
-        check_number(self.window_s, "window_s")
-        check_number(self.step_s, "step_s")
-        check_train_stride(self.train_stride, self.mode)
-        check_eps(self.zc_eps_uV, "zc_eps_uV")
-        check_eps(self.ssc_eps_uV, "ssc_eps_uV")
-        check_emg_features(self.emg_features)  # raises on unknown names
-        if self.kinect_params is not None and not isinstance(self.kinect_params, KinectFeatureParams):
-            got = type(self.kinect_params).__name__
-            raise InvalidInputError(f"kinect_params must be a KinectFeatureParams or None, got {got}")
-        if self.classifier_params is not None and not isinstance(self.classifier_params, Mapping):
-            raise InvalidInputError(
-                f"classifier_params must be a dict or None, got {type(self.classifier_params).__name__}"
-            )
-        names = self.class_names
-        if names is not None and (
-            isinstance(names, str)
-            or not isinstance(names, Sequence | np.ndarray)
-            or not all(isinstance(n, str) for n in names)
-        ):
-            raise InvalidInputError(
-                f"class_names must be a sequence of strings or None, got {self.class_names!r}"
-            )
+        check_params(self)
 
     def _build(self) -> Pipeline:
         self.validate_params()
